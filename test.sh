@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Install what the tests need on a fresh Debian machine and run the whole suite.
+#   - Debian's Chromium (headless browser tests; needs root or sudo, installed once)
+#   - a virtual environment .venv with tlac and its [test] extra, versions from constraints.txt
+# Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+if [ ! -x /usr/bin/chromium ]; then
+  if [ "$(id -u)" = 0 ]; then sudo=""; elif command -v sudo >/dev/null 2>&1; then sudo="sudo"; else
+    echo "test.sh: the browser tests need Debian's chromium; run: apt-get install chromium" >&2; exit 1
+  fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
+fi
+
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[test]"
+
+export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
+export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback
+set +e
+.venv/bin/python -m pytest -p no:cacheprovider "$@"
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then echo "test.sh: no tests ran" >&2; exit 1; fi
+exit "$rc"
