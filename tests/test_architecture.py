@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYERS = {
     "tlac_core.schema": 0,
     "tlac_core.config": 0,
+    "tlac_core.paths": 0,
     "tlac_core.wind": 1,
     "tlac_core.turbine": 2,
     "tlac_core.control": 2,
