@@ -18,6 +18,7 @@ LAYERS = {
     "tlac_core.paths": 0,
     "tlac_core.wind": 1,
     "tlac_core.turbine": 2,
+    "tlac_core.turbines": 2,
     "tlac_core.control": 2,
     "tlac_core.estimation": 2,
     "tlac_core.simulation": 3,

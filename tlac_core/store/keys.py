@@ -1,0 +1,88 @@
+"""Content keys: the sha256 of a spec's canonical JSON plus the store format version.
+
+A spec is a mapping the caller builds from everything that determines a result (case, turbine,
+controller parameters, model version, hashes of input files). Keys are validated against
+``^[0-9a-f]{64}$`` before any path is built from them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from tlac_core.schema import ConfigError, Params, canonical_json, to_dict
+
+__all__ = ["FORMAT_VERSION", "key_for", "validate_key", "is_key", "to_jsonable"]
+
+FORMAT_VERSION = 1
+"""Store format version: written to ``<root>/FORMAT`` and mixed into every key."""
+
+_KEY_RE = re.compile(r"[0-9a-f]{64}")
+
+
+def is_key(key: object) -> bool:
+    """True when ``key`` is a well-formed store key (64 lowercase hex characters)."""
+    return isinstance(key, str) and _KEY_RE.fullmatch(key) is not None
+
+
+def validate_key(key: object) -> str:
+    """Return ``key`` if well formed, else raise :class:`ConfigError` (no filesystem access)."""
+    if not is_key(key):
+        raise ConfigError("key", key, "64 lowercase hexadecimal characters (a sha256 digest)")
+    return key  # type: ignore[return-value]
+
+
+_EXACT = 2.0**53
+
+
+def to_jsonable(value: Any, where: str = "spec", *, by_value: bool = False) -> Any:
+    """Plain JSON types from ``value``: Params -> SI dict, tuples -> lists, numpy scalars -> Python.
+
+    With ``by_value`` an integral float (|x| < 2**53) becomes an int, so numbers that compare
+    equal in Python (``1 == 1.0``, ``-0.0 == 0``) give the same JSON. Raises
+    :class:`ConfigError` for NaN/inf, non-string mapping keys and anything JSON cannot hold.
+    """
+    if isinstance(value, Params):
+        return to_jsonable(to_dict(value, edge=False), where, by_value=by_value)
+    if isinstance(value, np.generic) and not isinstance(value, (np.void, np.object_)):
+        value = value.item()
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ConfigError(where, value, "a finite number (JSON has no NaN or infinity)")
+        if by_value and value.is_integer() and abs(value) < _EXACT:
+            return int(value)
+        return float(value)
+    if isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ConfigError(f"{where}.{k!r}", k, "string keys only")
+            out[k] = to_jsonable(v, f"{where}.{k}", by_value=by_value)
+        return out
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v, f"{where}[{i}]", by_value=by_value) for i, v in enumerate(value)]
+    raise ConfigError(where, value, "JSON values (numbers, strings, booleans, null, lists, tables)")
+
+
+def key_for(spec: Mapping[str, Any], *, format_version: int = FORMAT_VERSION) -> str:
+    """sha256 hex of the canonical JSON of ``{"store_format": format_version, "spec": spec}``.
+
+    Canonical JSON: sorted keys, no whitespace, shortest round-trip float repr, no NaN/inf
+    (:func:`tlac_core.schema.canonical_json`). Key order in ``spec`` does not matter, and numbers
+    are hashed by value: ``{"a": 1.0}`` and ``{"a": 1}`` give one key (they compare equal in
+    Python too), booleans stay distinct from numbers. Params objects inside ``spec`` are hashed by
+    their SI dict; tuples as lists; numpy scalars as Python numbers.
+    """
+    if not isinstance(spec, Mapping):
+        raise ConfigError("spec", spec, "a mapping (dict) of the inputs that determine the result")
+    doc = {"store_format": int(format_version), "spec": to_jsonable(spec, by_value=True)}
+    return hashlib.sha256(canonical_json(doc).encode("utf-8")).hexdigest()
