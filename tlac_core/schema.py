@@ -72,6 +72,7 @@ class FieldSpec:
     choices: tuple | None = None
     edge: str | None = None
     optional: bool = False
+    elem: type | None = None  # element type of a tuple of Params tables
 
     @property
     def factor(self) -> float:
@@ -136,18 +137,17 @@ def param(
     return dataclasses.field(default=default, metadata=meta)
 
 
-def _resolve_kind(annotation: Any) -> tuple[type, bool]:
-    """Map a field annotation to (base type, optional)."""
-    if isinstance(annotation, str):
-        annotation = eval(annotation, {"typing": typing, "tuple": tuple})  # noqa: S307 - our own annotations
+def _resolve_kind(annotation: Any) -> tuple[type, bool, type | None]:
+    """Map a field annotation to (base type, optional, element type of a tuple of tables)."""
     args = typing.get_args(annotation)
     if type(None) in args:
         rest = [a for a in args if a is not type(None)]
-        return _resolve_kind(rest[0])[0], True
-    origin = typing.get_origin(annotation)
-    if origin is tuple:
-        return tuple, False
-    return annotation, False
+        kind, _, elem = _resolve_kind(rest[0])
+        return kind, True, elem
+    if typing.get_origin(annotation) is tuple:
+        elem = args[0] if args and isinstance(args[0], type) and issubclass(args[0], Params) else None
+        return tuple, False, elem
+    return annotation, False, None
 
 
 def field_specs(cls_or_obj: Any) -> dict[str, FieldSpec]:
@@ -160,12 +160,12 @@ def field_specs(cls_or_obj: Any) -> dict[str, FieldSpec]:
     specs = {}
     for f in dataclasses.fields(cls):
         meta = f.metadata.get("tlac")
-        kind, optional = _resolve_kind(hints[f.name])
+        kind, optional, elem = _resolve_kind(hints[f.name])
         if meta is None:
             if not (isinstance(kind, type) and issubclass(kind, Params)):
                 raise TypeError(f"{cls.__name__}.{f.name} must be declared with param()")
             meta = dict(unit="-", help=kind.__doc__.splitlines()[0] if kind.__doc__ else "")
-        specs[f.name] = FieldSpec(name=f.name, kind=kind, optional=optional, **meta)
+        specs[f.name] = FieldSpec(name=f.name, kind=kind, optional=optional, elem=elem, **meta)
     cls._tlac_specs = specs
     return specs
 
@@ -205,7 +205,11 @@ def _check_value(spec: FieldSpec, value: Any, path: str) -> Any:
             raise ConfigError(path, value, "a list")
         value = tuple(value)
         for i, v in enumerate(value):
-            _check_scalar_in_range(spec, v, f"{path}[{i}]")
+            if spec.elem is not None:
+                if not isinstance(v, spec.elem):
+                    raise ConfigError(f"{path}[{i}]", v, f"a {spec.elem.__name__}")
+            else:
+                _check_scalar_in_range(spec, v, f"{path}[{i}]")
         return value
     if spec.choices is not None and value not in spec.choices:
         raise ConfigError(path, value, spec.allowed())
@@ -258,6 +262,9 @@ def to_dict(obj: Params, *, edge: bool = True) -> dict[str, Any]:
         if isinstance(value, Params):
             out[name] = to_dict(value, edge=edge)
             continue
+        if spec.elem is not None:
+            out[name] = [to_dict(v, edge=edge) for v in value]
+            continue
         if value is None:
             continue  # TOML has no null: an omitted optional means "default/auto"
         key = spec.key if edge else name
@@ -283,6 +290,13 @@ def from_dict(cls: type[T], data: Mapping[str, Any], *, edge: bool = True, path:
         if isinstance(spec.kind, type) and issubclass(spec.kind, Params):
             kwargs[spec.name] = from_dict(spec.kind, value, edge=edge, path=where)
             continue
+        if spec.elem is not None:
+            if not isinstance(value, list):
+                raise ConfigError(where, value, f"a list of {spec.elem.__name__} tables")
+            kwargs[spec.name] = tuple(
+                from_dict(spec.elem, v, edge=edge, path=f"{where}[{i}]") for i, v in enumerate(value)
+            )
+            continue
         if edge and spec.edge:
             if isinstance(value, list):
                 value = [_edge_to_si(spec, v, f"{where}[{i}]") for i, v in enumerate(value)]
@@ -291,6 +305,12 @@ def from_dict(cls: type[T], data: Mapping[str, Any], *, edge: bool = True, path:
         if isinstance(value, list):
             value = tuple(value)
         kwargs[spec.name] = value
+    for f in dataclasses.fields(cls):
+        if f.name not in kwargs and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            spec = specs[f.name]
+            where = f"{path}.{spec.key if edge else spec.name}" if path else (spec.key if edge else spec.name)
+            nested = isinstance(spec.kind, type) and issubclass(spec.kind, Params)
+            raise ConfigError(where, "missing", f"a [{where}] table" if nested else f"a value: {spec.allowed(edge)}")
     try:
         return cls(**kwargs)
     except ConfigError as err:
