@@ -40,6 +40,7 @@ T = TypeVar("T", bound="Params")
 EDGE_UNITS: dict[str, float] = {
     # edge unit -> factor that converts an edge value to SI
     "deg": math.pi / 180.0,
+    "deg2": (math.pi / 180.0) ** 2,
     "rpm": 2.0 * math.pi / 60.0,
     "kW": 1.0e3,
     "MW": 1.0e6,

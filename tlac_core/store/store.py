@@ -157,6 +157,11 @@ class Store:
         return f"Store({str(self.root)!r}{'' if self._writable else ', read-only'})"
 
     # ------------------------------------------------------------------ paths
+    @staticmethod
+    def key_for(spec: Mapping) -> str:
+        """The key of ``spec`` in this store format (see :func:`tlac_core.store.key_for`)."""
+        return key_for(spec)
+
     def path_of(self, key: str) -> Path:
         """Directory of entry ``key`` (validated first; the directory may not exist)."""
         key = validate_key(key)

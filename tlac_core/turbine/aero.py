@@ -45,7 +45,7 @@ OYE_K = 0.6
 #: Glauert's correction applies above this axial induction factor.
 A_CRITICAL = 1.0 / 3.0
 
-jit = numba.njit(cache=True, fastmath=True, nogil=True)
+jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +121,12 @@ def discretise_blade(turbine: TurbineDefinition, n_elements: int = 18, aoa_step_
 @jit
 def polar_lookup(cl_row, cd_row, aoa, step):
     """(cl, cd) of one element at angle of attack ``aoa`` [rad], linear on the uniform grid."""
-    pos = ((aoa + math.pi) % (2.0 * math.pi)) / step
+    a = aoa + math.pi
+    while a < 0.0:  # wrap into [0, 2 pi); angles stay within a turn or two of the grid
+        a += 2.0 * math.pi
+    while a >= 2.0 * math.pi:
+        a -= 2.0 * math.pi
+    pos = a / step
     i = int(pos)
     if i > cl_row.size - 2:
         i = cl_row.size - 2
@@ -133,9 +138,11 @@ def polar_lookup(cl_row, cd_row, aoa, step):
 def prandtl_loss(n_blades, r, tip, hub, sin_phi):
     """Prandtl's tip-loss x hub-loss factor F in (0, 1] at radius ``r`` [m]."""
     s = max(abs(sin_phi), 1e-3)
-    f_tip = math.acos(math.exp(-0.5 * n_blades * (tip - r) / (r * s)))
-    f_hub = math.acos(math.exp(-0.5 * n_blades * (r - hub) / (max(hub, 1e-3) * s)))
-    return max((4.0 / (math.pi * math.pi)) * f_tip * f_hub, 1e-3)
+    f = 1.0
+    for g in (0.5 * n_blades * (tip - r) / (r * s), 0.5 * n_blades * (r - hub) / (max(hub, 1e-3) * s)):
+        if g < 25.0:  # beyond, exp(-g) < 1.4e-11 and the factor is 1 to double precision
+            f *= (2.0 / math.pi) * math.acos(math.exp(-g))
+    return max(f, 1e-3)
 
 
 @jit

@@ -83,6 +83,23 @@ _GEO_R, _GEO_DR, _GEO_CHORD, _GEO_TWIST, _GEO_MODE = range(5)
 
 
 @aero.jit
+def _pitch_servo(pitch, rate, ref, par):
+    """Pitch acceleration of the second-order servo with acceleration, rate and angle limits."""
+    acc = par[_PW] * par[_PW] * (ref - pitch) - 2.0 * par[_PZ] * par[_PW] * rate
+    acc = min(max(acc, -par[_PMAXACC]), par[_PMAXACC])
+    if (acc > 0 and (rate >= par[_PMAXRATE] or pitch >= par[_PMAX])) or (
+            acc < 0 and (rate <= -par[_PMAXRATE] or pitch <= par[_PMIN])):
+        acc = 0.0
+    return acc
+
+
+@aero.jit
+def _pitch_servo_batch(x, ref, par, out):
+    for c in range(x.shape[0]):
+        out[c] = _pitch_servo(x[c, 10], x[c, 11], ref[c], par)
+
+
+@aero.jit
 def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, sums, acc_f, case_out, elem_out):
     """The state rate of every case (see TurbineModel.derivatives); fills the output arrays.
 
@@ -92,18 +109,15 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
     cc, sc_, ct, st = par[_CC], par[_SC], par[_CT], par[_ST]
     rho, tip, hub, nb, step = par[_RHO], par[_TIP], par[_HUB], par[_NB], par[_STEP]
     keep = elem_out.shape[0] > 0
+    vn_b = np.empty((3, n_el))
+    vt_b = np.empty((3, n_el))
+    vip_b = np.empty((3, n_el))
+    nx, tx, ez, tz, bx, bz = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    r_f = np.empty(3)
+    s = np.empty(6)
+    i0 = 12
     for c in range(n):
-        vn_b = np.empty((3, n_el))
-        vt_b = np.empty((3, n_el))
-        vip_b = np.empty((3, n_el))
         omega, q_t, v_t_top, pitch = x[c, 1], x[c, 2], x[c, 3], x[c, 10]
-        i0 = 12
-        nx = np.empty(3)
-        tx = np.empty(3)
-        ez = np.empty(3)
-        bz = np.empty(3)
-        bx = np.empty(3)
-        tz = np.empty(3)
         sum_vn = 0.0
         sum_wn = 0.0
         for b in range(3):
@@ -131,9 +145,8 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         torque = 0.0
         fx = 0.0
         tilt = 0.0
-        r_f = np.empty(3)
         for b in range(3):
-            s = np.zeros(6)
+            s[:] = 0.0
             s_mode = 0.0
             for e in range(n_el):
                 j = i0 + b * n_el + e
@@ -185,13 +198,8 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         for b in range(3):
             acc_f[c, b] = (r_f[b] - par[_SF] * nx[b] * acc_t) / par[_MF]
         omega_dot = (torque - gen_torque[c]) / par[_J]
-        # pitch servo: second order with acceleration, rate and angle limits
         rate = x[c, 11]
-        acc_p = par[_PW] * par[_PW] * (pitch_ref[c] - pitch) - 2.0 * par[_PZ] * par[_PW] * rate
-        acc_p = min(max(acc_p, -par[_PMAXACC]), par[_PMAXACC])
-        if (acc_p > 0 and (rate >= par[_PMAXRATE] or pitch >= par[_PMAX])) or (
-                acc_p < 0 and (rate <= -par[_PMAXRATE] or pitch <= par[_PMIN])):
-            acc_p = 0.0
+        acc_p = _pitch_servo(pitch, rate, pitch_ref[c], par)
         dx[c, 0] = omega
         dx[c, 1] = omega_dot
         dx[c, 2] = v_t_top
@@ -379,6 +387,13 @@ class TurbineModel:
             out[f"blade_root_moop_{i + 1}"] = moop[:, i]
             out[f"blade_root_mip_{i + 1}"] = mip[:, i]
             out[f"flap_deflection_{i + 1}"] = q_f[:, i]
+        return out
+
+    def pitch_acceleration(self, x: np.ndarray, pitch_ref: np.ndarray) -> np.ndarray:
+        """Pitch acceleration [rad/s^2] (n,) of the servo at states ``x`` for demand ``pitch_ref``
+        (the same law as inside :meth:`derivatives`; lets a caller swap the demand cheaply)."""
+        out = np.empty(x.shape[0])
+        _pitch_servo_batch(np.ascontiguousarray(x), np.asarray(pitch_ref, float), self._par, out)
         return out
 
     def enforce_limits(self, x: np.ndarray) -> None:

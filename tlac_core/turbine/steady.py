@@ -24,6 +24,7 @@ from tlac_core.turbine.model import TurbineModel
 __all__ = [
     "Schedule",
     "Equilibrium",
+    "converged_state",
     "equilibrium",
     "CoefficientTables",
     "coefficient_tables",
@@ -66,33 +67,47 @@ class Equilibrium:
         return self.blade_root_moop / np.where(np.abs(self.blade_force) > 1e-9, self.blade_force, np.nan)
 
 
-def equilibrium(model: TurbineModel, wind_speed, omega, pitch, *, tol: float = 1e-6,
-                max_iter: int = 300) -> Equilibrium:
-    """Steady aerodynamics at ``wind_speed`` [m/s], rotor speed ``omega`` [rad/s] and pitch [rad]
-    (broadcast to a common shape (n,)), by fixed-point iteration of the induced velocities
-    until they change by less than ``tol`` [m/s] (a few deep-stall points converge slowly and stop
-    at ``max_iter`` within ~1e-3 m/s)."""
-    ws, om, pi = (np.ravel(a).astype(float) for a in np.broadcast_arrays(wind_speed, omega, pitch))
-    n, n_az, L, ne = ws.size, len(_AZIMUTHS), model.layout, model.n_elements
-    x = np.zeros((n * n_az, L.size))
-    x[:, L.AZIMUTH] = np.tile(_AZIMUTHS, n)
-    x[:, L.OMEGA] = np.repeat(om, n_az)
-    x[:, L.PITCH] = np.repeat(pi, n_az)
-    pitch_ref = x[:, L.PITCH].copy()
-    zero = np.zeros(n * n_az)
-    inflow = (np.repeat(ws, n_az)[:, None, None] * np.ones((1, 3, ne)), np.zeros((n * n_az, 3, ne)),
-              np.zeros((n * n_az, 3, ne)))
-    active = np.arange(n * n_az)
+def converged_state(model: TurbineModel, wind_speed, omega, pitch, azimuth=0.0, *, tol: float = 1e-6,
+                    max_iter: int = 300) -> np.ndarray:
+    """Model states (n, n_states) with the structure at rest and the induction in equilibrium at
+    ``wind_speed`` [m/s] (uniform, along x), rotor speed ``omega`` [rad/s], pitch and azimuth
+    [rad] (all broadcast to (n,)), by fixed-point iteration of the induced velocities until they
+    change by less than ``tol`` [m/s] (a few deep-stall points converge slowly and stop at
+    ``max_iter`` within ~1e-3 m/s)."""
+    ws, om, pi, az = (np.ravel(a).astype(float) for a in np.broadcast_arrays(wind_speed, omega, pitch, azimuth))
+    L, n = model.layout, ws.size
+    x = np.zeros((n, L.size))
+    x[:, L.AZIMUTH], x[:, L.OMEGA], x[:, L.PITCH] = az, om, pi
+    inflow = _uniform_inflow(model, ws)
+    zero = np.zeros(n)
+    active = np.arange(n)
     for _ in range(max_iter):  # iterate only the points not yet converged
-        sub = (inflow[0][active], inflow[1][active], inflow[2][active])
-        ev = model.derivatives(x[active], pitch_ref[active], zero[active], sub, steady=True)
+        sub = tuple(a[active] for a in inflow)
+        ev = model.derivatives(x[active], pi[active], zero[active], sub, steady=True)
         step = ev.dx[:, L.INDUCTION:]
         x[active, L.INDUCTION:] += 0.5 * step  # relaxed substitution; converges also at high induction
         active = active[np.max(np.abs(step), axis=1) >= tol]
         if active.size == 0:
             break
+    return x
+
+
+def _uniform_inflow(model: TurbineModel, wind_speed: np.ndarray) -> tuple[np.ndarray, ...]:
+    shape = (wind_speed.size, 3, model.n_elements)
+    return (np.broadcast_to(wind_speed[:, None, None], shape).copy(), np.zeros(shape), np.zeros(shape))
+
+
+def equilibrium(model: TurbineModel, wind_speed, omega, pitch, **kwargs) -> Equilibrium:
+    """Steady aerodynamics at ``wind_speed`` [m/s], rotor speed ``omega`` [rad/s] and pitch [rad]
+    (broadcast to a common shape (n,)), averaged over rotor azimuths (see :func:`converged_state`
+    for the iteration and its keyword arguments)."""
+    ws, om, pi = (np.ravel(a).astype(float) for a in np.broadcast_arrays(wind_speed, omega, pitch))
+    n, n_az, ne = ws.size, len(_AZIMUTHS), model.n_elements
+    rep = (np.repeat(ws, n_az), np.repeat(om, n_az), np.repeat(pi, n_az))
+    x = converged_state(model, *rep, np.tile(_AZIMUTHS, n), **kwargs)
     elem = np.empty((n * n_az, 3, ne, 4))
-    ev = model.derivatives(x, pitch_ref, zero, inflow, element_out=elem, steady=True)
+    ev = model.derivatives(x, rep[2], np.zeros(n * n_az), _uniform_inflow(model, rep[0]),
+                           element_out=elem, steady=True)
 
     def mean(a):
         return a.reshape(n, n_az, *a.shape[1:]).mean(axis=1)

@@ -1,0 +1,171 @@
+"""Discrete filters and buffers for controllers, batched over cases (state arrays of shape (n,)).
+
+Second-order sections use the bilinear (Tustin) transform with the frequency pre-warped at the
+filter's own frequency, so the digital response equals the analogue one exactly there: a
+low-pass of damping zeta has gain 1/(2 zeta) at its natural frequency (-3.01 dB for 0.7071,
+-2.92 dB for 0.7).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "Biquad",
+    "lowpass2",
+    "notch",
+    "LowPass1",
+    "RateLimiter",
+    "RunningWindow",
+    "window_statistics",
+]
+
+
+class Biquad:
+    """y[k] = b0 x[k] + b1 x[k-1] + b2 x[k-2] - a1 y[k-1] - a2 y[k-2], batched (direct form II
+    transposed)."""
+
+    def __init__(self, b: tuple[float, float, float], a: tuple[float, float], shape: int | tuple = 1):
+        self.b0, self.b1, self.b2 = b
+        self.a1, self.a2 = a
+        self.z1 = np.zeros(shape)
+        self.z2 = np.zeros(shape)
+
+    @property
+    def dc_gain(self) -> float:
+        return (self.b0 + self.b1 + self.b2) / (1.0 + self.a1 + self.a2)
+
+    def reset(self, value) -> None:
+        """Start in steady state with input (and output x dc gain) ``value``."""
+        x = np.broadcast_to(np.asarray(value, float), self.z1.shape)
+        y = self.dc_gain * x
+        self.z1 = (self.b1 + self.b2) * x - (self.a1 + self.a2) * y
+        self.z2 = self.b2 * x - self.a2 * y
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        y = self.b0 * x + self.z1
+        self.z1 = self.b1 * x - self.a1 * y + self.z2
+        self.z2 = self.b2 * x - self.a2 * y
+        return y
+
+    def response(self, frequency: np.ndarray, dt: float) -> np.ndarray:
+        """Complex frequency response at ``frequency`` [Hz] for sample interval ``dt`` [s]."""
+        z = np.exp(-2j * np.pi * np.asarray(frequency) * dt)
+        return (self.b0 + self.b1 * z + self.b2 * z * z) / (1.0 + self.a1 * z + self.a2 * z * z)
+
+
+def _bilinear(num: tuple[float, float, float], den: tuple[float, float, float], k: float):
+    """Map s-domain n2 s^2 + n1 s + n0 over d2 s^2 + d1 s + d0 with s = k (1 - z^-1)/(1 + z^-1)."""
+    n2, n1, n0 = num
+    d2, d1, d0 = den
+    a0 = d2 * k * k + d1 * k + d0
+    b = ((n2 * k * k + n1 * k + n0) / a0, (2 * n0 - 2 * n2 * k * k) / a0, (n2 * k * k - n1 * k + n0) / a0)
+    a = ((2 * d0 - 2 * d2 * k * k) / a0, (d2 * k * k - d1 * k + d0) / a0)
+    return b, a
+
+
+def _prewarp(frequency: float, dt: float) -> tuple[float, float]:
+    if not 0 < frequency < 0.5 / dt:
+        raise ValueError(f"frequency: got {frequency} Hz; allowed: 0 < f < {0.5 / dt:g} Hz (Nyquist)")
+    w = 2 * math.pi * frequency
+    return w, w / math.tan(w * dt / 2)
+
+
+def lowpass2(frequency: float, damping: float, dt: float, shape: int | tuple = 1) -> Biquad:
+    """Second-order low-pass w^2 / (s^2 + 2 zeta w s + w^2) at ``frequency`` [Hz]."""
+    w, k = _prewarp(frequency, dt)
+    return Biquad(*_bilinear((0.0, 0.0, w * w), (1.0, 2 * damping * w, w * w), k), shape)
+
+
+def notch(frequency: float, damping: float, dt: float, shape: int | tuple = 1, depth: float = 0.0) -> Biquad:
+    """Notch (s^2 + 2 depth zeta w s + w^2) / (s^2 + 2 zeta w s + w^2) at ``frequency`` [Hz]."""
+    w, k = _prewarp(frequency, dt)
+    return Biquad(*_bilinear((1.0, 2 * depth * damping * w, w * w), (1.0, 2 * damping * w, w * w), k), shape)
+
+
+class LowPass1:
+    """First-order low-pass with time constant ``tau`` [s] (exact for piecewise-constant input)."""
+
+    def __init__(self, tau: float, dt: float, shape: int | tuple = 1):
+        self.alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
+        self.y = np.zeros(shape)
+
+    def reset(self, value) -> None:
+        self.y = np.broadcast_to(np.asarray(value, float), self.y.shape).copy()
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        self.y = self.y + self.alpha * (x - self.y)
+        return self.y
+
+
+class RateLimiter:
+    """Limit the change of a signal to ``rate`` per second (``rate`` scalar or (n,))."""
+
+    def __init__(self, rate, dt: float, shape: int | tuple = 1):
+        self.max_step = np.asarray(rate, float) * dt
+        self.y = np.zeros(shape)
+
+    def reset(self, value) -> None:
+        self.y = np.broadcast_to(np.asarray(value, float), self.y.shape).copy()
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        self.y = self.y + np.clip(x - self.y, -self.max_step, self.max_step)
+        return self.y
+
+
+class RunningWindow:
+    """Mean and (population) standard deviation over the last ``length`` samples, O(1) per step.
+
+    Running sums of x and x^2 over a ring buffer; the sums are recomputed exactly once per
+    ``length`` steps so rounding cannot drift. Until the buffer is full the statistics cover the
+    samples seen so far (``full`` tells when the window is complete).
+    """
+
+    def __init__(self, length: int, shape: int | tuple = 1):
+        if length < 1:
+            raise ValueError(f"length: got {length}; allowed: >= 1 sample")
+        self.length = int(length)
+        self.buffer = np.zeros((self.length, *np.atleast_1d(np.zeros(shape)).shape))
+        self.s1 = np.zeros(self.buffer.shape[1:])
+        self.s2 = np.zeros(self.buffer.shape[1:])
+        self.count = 0
+        self.pos = 0
+
+    @property
+    def full(self) -> bool:
+        return self.count >= self.length
+
+    def step(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Push ``x``; return (mean, std) over the window."""
+        old = self.buffer[self.pos]
+        self.s1 = self.s1 + x - old
+        self.s2 = self.s2 + x * x - old * old
+        self.buffer[self.pos] = x
+        self.pos = (self.pos + 1) % self.length
+        self.count += 1
+        n = min(self.count, self.length)
+        if self.pos == 0:  # once per window: exact sums, no drift
+            self.s1 = self.buffer.sum(axis=0)
+            self.s2 = np.square(self.buffer).sum(axis=0)
+        mean = self.s1 / n
+        var = np.maximum(self.s2 / n - mean * mean, 0.0)
+        return mean, np.sqrt(var)
+
+
+def window_statistics(signal: np.ndarray, length: int) -> tuple[np.ndarray, np.ndarray]:
+    """Offline twin of :class:`RunningWindow` along the last axis: the mean and std after every
+    sample over the last ``length`` samples (fewer at the start), as the online buffer sees them."""
+    x = np.asarray(signal, float)
+    c1 = np.cumsum(x, axis=-1)
+    c2 = np.cumsum(x * x, axis=-1)
+    pad = np.zeros(x.shape[:-1] + (1,))
+    c1 = np.concatenate([pad, c1], axis=-1)
+    c2 = np.concatenate([pad, c2], axis=-1)
+    idx = np.arange(1, x.shape[-1] + 1)
+    lo = np.maximum(idx - length, 0)
+    n = idx - lo
+    mean = (c1[..., idx] - c1[..., lo]) / n
+    var = np.maximum((c2[..., idx] - c2[..., lo]) / n - mean * mean, 0.0)
+    return mean, np.sqrt(var)

@@ -1,0 +1,156 @@
+"""Run cases on any ``concurrent.futures.Executor`` and keep their results in a store.
+
+Cases already in the store are not recomputed. The missing ones are cut into batches of a fixed
+size in a fixed order (so the numbers do not depend on the executor: in-process, a process pool,
+or Dask's ``Client.get_executor()``), each batch runs as one task, and the parent process writes
+each finished case into the store (idempotent: a task executed twice stores one result).
+
+The store is passed in (any object with ``key_for``, ``get``, ``put``; see tlac_core.store), so
+this layer never imports it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tlac_core.config import Case
+from tlac_core.paths import resolve_cache_dir
+from tlac_core.schema import ConfigError, to_dict
+from tlac_core.simulation.engine import simulate
+from tlac_core.simulation.initial import initial_conditions
+from tlac_core.simulation.result import SimulationResult
+from tlac_core.simulation.setup import Setup
+from tlac_core.wind.field import WindField
+
+__all__ = ["run_batch", "run_cases", "RunSummary", "DEFAULT_BATCH"]
+
+#: Cases per task. Fixed, so that every executor runs the same batches.
+DEFAULT_BATCH = 18
+
+#: progress callback (cases done, cases in all); raising from it stops the run
+CaseProgress = Callable[[float, int], None]
+
+
+def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike | None = None,
+              progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+    """Simulate ``cases`` together (one batch, one time loop). All must share a duration."""
+    cases = list(cases)
+    durations = {c.duration for c in cases}
+    if len(durations) != 1:
+        raise ConfigError("duration", sorted(durations), "one duration per batch")
+    cache = resolve_cache_dir(cache_dir)
+    model = setup.model()
+    field_ = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
+                                 setup.turbine.rotor_diameter)
+    x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
+    return simulate(model, field_, setup.stages(model, cases), setup.sim, cases[0].duration, x0, q0, progress)
+
+
+def _batch_task(setup: Setup, cases: list[Case], cache_dir: str) -> tuple[list[dict[str, np.ndarray]], dict, float]:
+    """Executor task: run one batch, return per-case arrays, units and the wall time."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
+    res = run_batch(setup, cases, cache_dir)
+    per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
+    units = {k: list(v) for k, v in res.units.items()}
+    return per_case, units, res.wall_time
+
+
+@dataclass
+class RunSummary:
+    """What :func:`run_cases` did."""
+
+    cases: int
+    computed: int
+    from_store: int
+    wall_s: float
+    keys: list[str] = field(default_factory=list)  #: store key of every case, in input order
+
+    @property
+    def turbine_s_per_wall_s(self) -> float:
+        return self.simulated_s / self.wall_s if self.wall_s > 0 else math.inf
+
+    simulated_s: float = 0.0  #: simulated turbine-seconds of the computed cases
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"cases": self.cases, "computed": self.computed, "from_store": self.from_store,
+                "wall_s": round(self.wall_s, 3), "turbine_s_per_wall_s": round(self.turbine_s_per_wall_s, 1)}
+
+
+def _meta(setup: Setup, case: Case, units: dict) -> tuple[dict, dict]:
+    meta = {"units": units, "case": to_dict(case), "setup": setup.descriptor(), "dlc": case.dlc}
+    summary = {
+        "kind": "run", "controller": setup.controller_name, "setup": setup.digest, "model": case.model,
+        "dlc": case.dlc, "wind_speed": case.wind_speed, "seed": case.seed,
+        "direction_deg": round(math.degrees(case.direction), 6), "turbulence_class": case.turbulence_class,
+        "duration": case.duration, "label": case.label,
+    }
+    return meta, summary
+
+
+def run_cases(
+    cases: Sequence[Case],
+    setup: Setup,
+    store,
+    *,
+    executor: Executor | None = None,
+    cache_dir: str | os.PathLike | None = None,
+    batch_size: int = DEFAULT_BATCH,
+    progress: CaseProgress | None = None,
+) -> RunSummary:
+    """Make sure every case of ``cases`` run with ``setup`` is in ``store``; compute the
+    missing ones in batches on ``executor`` (default: in this process)."""
+    started = time.perf_counter()
+    cases = list(cases)
+    if not cases:
+        raise ConfigError("cases", 0, "at least one case")
+    if batch_size < 1:
+        raise ConfigError("batch_size", batch_size, ">= 1")
+    cache = str(resolve_cache_dir(cache_dir if cache_dir is not None else getattr(store, "root", None)))
+    for c in cases:  # fail before any work when a box cannot cover a case
+        setup.box.check_covers(c.wind_speed, c.duration, setup.turbine.rotor_diameter)
+    keys = [store.key_for(setup.key_spec(c)) for c in cases]
+    todo = [i for i, k in enumerate(keys) if not store.contains(k) or store.get(k) is None]
+    todo_unique = list(dict.fromkeys(keys[i] for i in todo))  # the same case twice runs once
+    first = {k: i for i, k in reversed(list(enumerate(keys)))}
+    missing = [first[k] for k in todo_unique]
+    by_duration: dict[float, list[int]] = {}
+    for i in missing:
+        by_duration.setdefault(cases[i].duration, []).append(i)
+    batches = [idx[j:j + batch_size] for idx in by_duration.values() for j in range(0, len(idx), batch_size)]
+    total = len(cases)
+    done_before = total - len(missing)
+    if progress is not None:
+        progress(done_before, total)
+    simulated = 0.0
+    if executor is None:
+        futures = None
+    else:
+        futures = [executor.submit(_batch_task, setup, [cases[i] for i in b], cache) for b in batches]
+    done = done_before
+    for n_b, b in enumerate(batches):
+        if futures is None:
+            def step_progress(k, n, done=done, size=len(b)):
+                if progress is not None:
+                    progress(done + size * k / n, total)
+            res = run_batch(setup, [cases[i] for i in b], cache, step_progress)
+            per_case = [{"time": res.time, **{k: v[j] for k, v in res.channels.items()}} for j in range(len(b))]
+            units = {k: list(v) for k, v in res.units.items()}
+        else:
+            per_case, units, _ = futures[n_b].result()
+        for j, i in enumerate(b):
+            meta, summary = _meta(setup, cases[i], units)
+            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=setup.key_spec(cases[i]))
+            simulated += cases[i].duration
+        done += len(b)
+        if progress is not None:
+            progress(done, total)
+    return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
+

@@ -1,0 +1,84 @@
+"""What decides a run's numbers besides its case: turbine, controllers, simulation settings.
+
+A :class:`Setup` builds the model and the controller stages of a batch and names itself in the
+store key of every case it runs, so a change to any of it gives new keys.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from typing import Any
+
+from tlac_core.config import BoxConfig, Case, SimulationConfig, SiteConfig
+from tlac_core.control.baseline import DERATING_STRATEGIES, BaselineController, BaselineParams, load_controller
+from tlac_core.control.stage import Stage
+from tlac_core.schema import ConfigError, canonical_json, to_dict
+from tlac_core.turbine.definition import TurbineDefinition, load_turbine
+from tlac_core.turbine.model import TurbineModel
+
+__all__ = ["MODEL_VERSION", "Setup", "default_setup"]
+
+#: Bump when a change to the physics or the controllers changes results of unchanged inputs.
+MODEL_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Turbine, baseline controller (and derating strategy), simulation and site settings."""
+
+    turbine: TurbineDefinition
+    controller: BaselineParams
+    strategy: str = "torque"
+    sim: SimulationConfig = field(default_factory=SimulationConfig)
+    site: SiteConfig = field(default_factory=SiteConfig)
+    box: BoxConfig = field(default_factory=BoxConfig)
+    n_elements: int = 18
+
+    def __post_init__(self) -> None:
+        if self.strategy not in DERATING_STRATEGIES:
+            raise ConfigError("strategy", self.strategy, f"one of {DERATING_STRATEGIES}")
+        if not 6 <= self.n_elements <= 60:
+            raise ConfigError("n_elements", self.n_elements, "6..60 blade elements")
+
+    @property
+    def controller_name(self) -> str:
+        return "baseline"
+
+    def model(self) -> TurbineModel:
+        return TurbineModel(self.turbine, self.n_elements, self.site.air_density)
+
+    def stages(self, model: TurbineModel, cases: list[Case]) -> list[Stage]:
+        """The controller stages of a batch, in the order the engine runs them."""
+        return [BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
+
+    def descriptor(self) -> dict[str, Any]:
+        """Canonical description (SI) of everything here, for store keys and metadata."""
+        return {
+            "turbine": self.turbine.digest,
+            "turbine_name": self.turbine.name,
+            "controller": self.controller_name,
+            "baseline": to_dict(self.controller, edge=False),
+            "strategy": self.strategy,
+            "simulation": to_dict(self.sim, edge=False),
+            "site": to_dict(self.site, edge=False),
+            "box": to_dict(self.box, edge=False),
+            "n_elements": self.n_elements,
+            "model_version": MODEL_VERSION,
+        }
+
+    @property
+    def digest(self) -> str:
+        """Short hash of :meth:`descriptor` (names a parameter set in file names and tables)."""
+        return hashlib.sha256(canonical_json(self.descriptor()).encode()).hexdigest()[:12]
+
+    def key_spec(self, case: Case) -> dict[str, Any]:
+        """The store-key specification of ``case`` run with this setup."""
+        return {"kind": "run", "case": to_dict(case, edge=False), "setup": self.descriptor()}
+
+
+def default_setup(**changes) -> Setup:
+    """The packaged DTU 10 MW with its DTUWEC-like baseline and default settings."""
+    base = dict(turbine=load_turbine(), controller=load_controller())
+    base.update(changes)
+    return Setup(**base)
