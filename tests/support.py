@@ -11,7 +11,7 @@ from tlac_core.turbine.model import StateLayout, TurbineModel
 from tlac_core.wind.field import WindField
 
 #: a coarse box that spans the DTU 10 MW rotor; its content is set by the tests
-COARSE_BOX = BoxConfig(nx=64, ny=6, nz=6, dx=20.0, dy=40.0, dz=40.0)
+COARSE_BOX = BoxConfig(nx=512, ny=6, nz=6, dx=20.0, dy=40.0, dz=40.0)  # 10 km: no wrap-around
 
 
 def uniform_field(wind_speeds, *, step_at=None, step=0.0, shear_exponent=0.0, box=COARSE_BOX) -> WindField:

@@ -51,7 +51,8 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
     field_ = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
                                  setup.turbine.rotor_diameter)
     x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
-    return simulate(model, field_, setup.stages(model, cases), setup.sim, cases[0].duration, x0, q0, progress)
+    stages = setup.stages(model, cases, cache)
+    return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress)
 
 
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str) -> tuple[list[dict[str, np.ndarray]], dict, float]:

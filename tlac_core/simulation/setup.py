@@ -11,8 +11,17 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tlac_core.config import BoxConfig, Case, SimulationConfig, SiteConfig
-from tlac_core.control.baseline import DERATING_STRATEGIES, BaselineController, BaselineParams, load_controller
+from tlac_core.control.baseline import (
+    DERATING_STRATEGIES,
+    BaselineController,
+    BaselineParams,
+    load_controller,
+    schedule_for,
+)
 from tlac_core.control.stage import Stage
+from tlac_core.estimation.calibration import EstimatorConfig, load_estimator_config
+from tlac_core.estimation.estimator import WindEstimator
+from tlac_core.estimation.tables import EstimatorTables, estimator_tables
 from tlac_core.schema import ConfigError, canonical_json, to_dict
 from tlac_core.turbine.definition import TurbineDefinition, load_turbine
 from tlac_core.turbine.model import TurbineModel
@@ -33,6 +42,7 @@ class Setup:
     sim: SimulationConfig = field(default_factory=SimulationConfig)
     site: SiteConfig = field(default_factory=SiteConfig)
     box: BoxConfig = field(default_factory=BoxConfig)
+    estimator: EstimatorConfig = field(default_factory=load_estimator_config)
     n_elements: int = 18
 
     def __post_init__(self) -> None:
@@ -48,9 +58,15 @@ class Setup:
     def model(self) -> TurbineModel:
         return TurbineModel(self.turbine, self.n_elements, self.site.air_density)
 
-    def stages(self, model: TurbineModel, cases: list[Case]) -> list[Stage]:
-        """The controller stages of a batch, in the order the engine runs them."""
-        return [BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
+    def estimator_tables(self, model: TurbineModel, cache_dir=None) -> EstimatorTables:
+        """The estimator's view of the turbine (tables cached in ``cache_dir``)."""
+        return estimator_tables(model, schedule_for(self.controller, self.turbine.generator.efficiency), cache_dir)
+
+    def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
+        """The stages of a batch, in the order the engine runs them: the wind-condition estimator
+        (recorded in every run), then the baseline controller."""
+        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
+                BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
 
     def descriptor(self) -> dict[str, Any]:
         """Canonical description (SI) of everything here, for store keys and metadata."""
@@ -63,6 +79,7 @@ class Setup:
             "simulation": to_dict(self.sim, edge=False),
             "site": to_dict(self.site, edge=False),
             "box": to_dict(self.box, edge=False),
+            "estimator": to_dict(self.estimator, edge=False),
             "n_elements": self.n_elements,
             "model_version": MODEL_VERSION,
         }

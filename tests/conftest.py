@@ -1,3 +1,5 @@
+"""Shared fixtures: the packaged turbine, its model and the baseline schedule."""
+
 import pytest
 
 from tlac_core.control.baseline import load_controller, schedule_for

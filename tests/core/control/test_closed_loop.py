@@ -1,0 +1,88 @@
+"""The baseline controller in closed loop with the model (engine), in deterministic winds.
+
+Slow-ish (a few seconds): 120-200 s of simulated time for a handful of cases at 20 Hz.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.support import uniform_field
+from tlac_core.config import SimulationConfig
+from tlac_core.control.baseline import BaselineController, load_controller, schedule_for
+from tlac_core.simulation.engine import simulate
+from tlac_core.simulation.initial import initial_conditions
+from tlac_core.turbine.sensors import Channel
+from tlac_core.turbine.steady import operating_points
+
+SIM = SimulationConfig()
+
+
+class ConstantSetpoint:
+    """A test stage that asks for a fixed power set-point."""
+
+    outputs = {"power_setpoint": Channel("-", "power set-point")}
+
+    def __init__(self, value):
+        self.value = value
+
+    def reset(self, signals, dt):
+        signals["power_setpoint"] = np.full(signals["rotor_speed"].shape, self.value)
+
+    def step(self, signals):
+        signals["power_setpoint"] = np.full(signals["rotor_speed"].shape, self.value)
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_controller()
+
+
+def _run(model, params, speeds, duration, start_speeds=None, stages=(), strategy="torque", **field_kw):
+    field = uniform_field(speeds, **field_kw)
+    x0, q0 = initial_conditions(model, params, start_speeds if start_speeds is not None else speeds, strategy)
+    ctrl = BaselineController(params, model.turbine.generator.efficiency, strategy)
+    return simulate(model, field, [*stages, ctrl], SIM, duration, x0, q0)
+
+
+def _tail(res, name, seconds=20.0):
+    return res.channels[name][:, res.time >= res.time[-1] - seconds].astype(float)
+
+
+def test_settles_to_the_steady_operating_point(model, params):
+    """Started from the operating point of a wind 1 m/s higher, the loop settles at 6, 10, 14 and
+    20 m/s to the steady solver's point: power within 1 %, speed within 1 %, pitch within 0.5 deg."""
+    speeds = np.array([6.0, 10.0, 14.0, 20.0])
+    res = _run(model, params, speeds, 150.0, start_speeds=speeds + 1.0)
+    op = operating_points(model, schedule_for(params, 0.94), speeds)
+    np.testing.assert_allclose(_tail(res, "power_electrical").mean(1), op.power_electrical, rtol=0.01)
+    np.testing.assert_allclose(_tail(res, "rotor_speed").mean(1), op.rotor_speed, rtol=0.01)
+    np.testing.assert_allclose(np.degrees(_tail(res, "pitch").mean(1)), np.degrees(op.pitch), atol=0.5)
+
+
+def test_wind_step_above_rated(model, params):
+    """A 2 m/s step from 14 m/s at t = 20 s: overshoot below 10 %, settled within 30 s, no limit cycle."""
+    res = _run(model, params, [14.0], 120.0, step_at=20.0, step=2.0)
+    omega = res.channels["rotor_speed"][0].astype(float)
+    rated = params.rated_speed
+    assert omega.max() < 1.10 * rated
+    after = res.time >= 20.0 + 30.0
+    assert np.all(np.abs(omega[after] / rated - 1) < 0.01)
+    last = omega[res.time >= 90.0]
+    assert last.std() < 1e-3 * rated  # no sustained oscillation
+
+
+def test_derating_torque_and_speed_strategies(model, params):
+    """P_sp = 0.8 at 14 m/s: 8 MW +- 2 % with less thrust than at P_sp = 1; the speed strategy
+    lowers the rotor speed to where K Omega^3 eta = 0.8 P_rated."""
+    full = _run(model, params, [14.0], 100.0)
+    torque = _run(model, params, [14.0], 100.0, stages=[ConstantSetpoint(0.8)])
+    speed = _run(model, params, [14.0], 100.0, stages=[ConstantSetpoint(0.8)], strategy="speed")
+    for res in (torque, speed):
+        assert _tail(res, "power_electrical").mean() == pytest.approx(8e6, rel=0.02)
+        assert _tail(res, "thrust").mean() < _tail(full, "thrust").mean()
+    assert _tail(torque, "rotor_speed").mean() == pytest.approx(params.rated_speed, rel=0.01)
+    expected = (0.8 * params.rated_power / (0.94 * params.optimal_gain)) ** (1 / 3)
+    assert _tail(speed, "rotor_speed").mean() == pytest.approx(expected, rel=0.01)
+    assert _tail(speed, "thrust").mean() < _tail(torque, "thrust").mean()

@@ -1,0 +1,95 @@
+"""Closed-loop runs through the runner and the store: ETM robustness, determinism, executors.
+
+Slow tests: turbulence boxes are generated into a temporary cache (a 700 s reference-length box
+for the ETM run takes ~5 s; the executor comparison uses a short 2,048-point box).
+"""
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
+
+import numpy as np
+import pytest
+
+from tlac_core.config import BoxConfig, Case
+from tlac_core.simulation.runner import run_cases
+from tlac_core.simulation.setup import default_setup
+from tlac_core.store import Store
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return default_setup()
+
+
+def test_etm_14_mps_700_s_is_robust_and_deterministic(tmp_path, setup):
+    """ETM at 14 m/s for 700 s: finite, rotor speed within 15 % of rated, pitch within its
+    limits; the same case twice gives bit-identical stored channels."""
+    case = Case(model="ETM", wind_speed=14.0, seed=3, direction=math.radians(8.0))
+    a, b = Store(tmp_path / "a"), Store(tmp_path / "b")
+    cache = tmp_path / "cache"
+    sa = run_cases([case], setup, a, cache_dir=cache)
+    sb = run_cases([case], setup, b, cache_dir=cache)
+    ea, eb = a.get(sa.keys[0]), b.get(sb.keys[0])
+    assert sa.keys == sb.keys and sa.computed == 1
+    omega = ea["rotor_speed"]
+    rated = setup.controller.rated_speed
+    assert np.all(np.isfinite(omega)) and np.all(np.abs(omega / rated - 1) < 0.15)
+    pitch = ea["pitch"]
+    assert pitch.min() >= setup.turbine.pitch_servo.min_angle - 1e-9
+    assert pitch.max() <= setup.controller.max_pitch + 1e-9
+    for name in ea.names:
+        assert np.array_equal(ea[name], eb[name]), name
+    assert ea.record["payload"]["sha256"] == eb.record["payload"]["sha256"]
+    # the stored channels carry units and signs
+    assert "downwind" in ea.meta["units"]["tower_base_fa"][1]
+
+
+SHORT_BOX = BoxConfig(nx=2048)
+
+
+def _short_cases():
+    return [Case(model=m, wind_speed=u, seed=s, duration=40.0, transient=10.0)
+            for m, u, s in (("NTM", 10.0, 1), ("ETM", 14.0, 2), ("NTM", 12.0, 2))]
+
+
+def _channels(store, keys):
+    return [dict(store.get(k).arrays) for k in keys]
+
+
+def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path):
+    setup = default_setup(box=SHORT_BOX)
+    cache = tmp_path / "cache"
+    cases = _short_cases()
+    local = Store(tmp_path / "local")
+    s_local = run_cases(cases, setup, local, cache_dir=cache, batch_size=2)
+    pool_store = Store(tmp_path / "pool")
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
+        s_pool = run_cases(cases, setup, pool_store, executor=ex, cache_dir=cache, batch_size=2)
+    distributed = pytest.importorskip("distributed")
+    dask_store = Store(tmp_path / "dask")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        s_dask = run_cases(cases, setup, dask_store, executor=client.get_executor(), cache_dir=cache, batch_size=2)
+    assert s_local.keys == s_pool.keys == s_dask.keys
+    for a, b, c in zip(_channels(local, s_local.keys), _channels(pool_store, s_pool.keys),
+                       _channels(dask_store, s_dask.keys), strict=True):
+        for name in a:
+            assert np.array_equal(a[name], b[name]) and np.array_equal(a[name], c[name]), name
+
+
+def test_stored_cases_are_not_recomputed_and_batching_does_not_change_numbers(tmp_path):
+    setup = default_setup(box=SHORT_BOX)
+    cache = tmp_path / "cache"
+    cases = _short_cases()
+    store = Store(tmp_path / "s")
+    first = run_cases(cases[:2], setup, store, cache_dir=cache, batch_size=1)
+    again = run_cases(cases, setup, store, cache_dir=cache, batch_size=3)
+    assert (first.computed, again.computed, again.from_store) == (2, 1, 2)
+    other = Store(tmp_path / "o")
+    together = run_cases(cases, setup, other, cache_dir=cache, batch_size=3)
+    for a, b in zip(_channels(store, again.keys), _channels(other, together.keys), strict=True):
+        for name in a:
+            assert np.array_equal(a[name], b[name]), name
