@@ -1,0 +1,99 @@
+"""``tlac wind``: one-line errors with exit code 2 for bad input, and the JSON report checked
+against figures recomputed from the cached box with plain numpy."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tlac_core.cli import main
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--class", "D"], "--class: got 'D'; allowed: one of 'A+', 'A', 'B', 'C'"),
+        (["--model", "XTM"], "--model: got 'XTM'; allowed: one of 'NTM', 'ETM'"),
+        (["--wind-speed", "0"], "--wind-speed: got 0.0; allowed: a number >= 3 m/s and <= 25 m/s"),
+        (["--wind-speed", "-4"], "--wind-speed"),
+        (["--wind-speed", "fast"], "--wind-speed: got 'fast'"),
+        (["--seed", "1.5"], "--seed: got '1.5'; allowed: an integer >= 0"),
+        (["--seed", "-2"], "--seed: got -2"),
+        (["--direction", "45"], "--direction: got 45.0; allowed: a number >= -30 deg and <= 30 deg"),
+        (["--turbine-class", "IV"], "--turbine-class: got 'IV'; allowed: one of 'I', 'II', 'III'"),
+        (["--wind-speed", "16"], "--duration: got 700.0; allowed: <= 614.4 s at 16 m/s"),
+        (["--nx", "2048"], "--duration: got 700.0"),
+        (["--nx", "1000.5"], "--nx"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(args, fragment, capsys, tmp_path):
+    """Unknown class/model, wind speed <= 0, non-integer seed, box too short: exit code 2 and a
+    single stderr line naming the option and what is allowed (no box is generated)."""
+    assert main(["wind", "--cache-dir", str(tmp_path), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tlac wind: error: ")
+    assert fragment in err
+    assert not (tmp_path / "wind").exists()
+
+
+def test_subprocess_error_has_no_traceback(tmp_path):
+    """The same through a real process: exit code 2, no traceback; argparse errors also exit 2."""
+    cmd = [sys.executable, "-c", "import sys; from tlac_core.cli import main; sys.exit(main(sys.argv[1:]))"]
+    bad = (["wind", "--seed", "x"], ["wind", "--model", "ETM", "--wind-speed", "0"], ["wind", "--seed"])
+    for args in bad:
+        p = subprocess.run(cmd + args + ["--cache-dir", str(tmp_path)], cwd=ROOT, capture_output=True,
+                           text=True, timeout=60)
+        assert p.returncode == 2, p.stderr
+        assert "Traceback" not in p.stderr and p.stderr.strip()
+
+
+def test_json_report_matches_the_box(tmp_path, capsys):
+    """--json on a short box (2048 x 32 x 32, 150 s at 12 m/s, so each 0.1 s sample is one box
+    plane): sigma_1 is the IEC value; the hub sigmas equal those of sigma_1 times the mean of the
+    four nodes around the hub; U_eff, delta mean/std and I_eff equal the plain disk-node fit
+    (mean, sum y u / sum y^2, sum z u / sum z^2) of the mean profile plus scaled box after 50 s.
+    A second run reads the cache."""
+    args = ["wind", "--model", "NTM", "--wind-speed", "12", "--seed", "3", "--nx", "2048",
+            "--duration", "150", "--transient", "50", "--cache-dir", str(tmp_path), "--json"]
+    assert main(args) == 0
+    r = json.loads(capsys.readouterr().out)
+    for key in ("sigma_1_mps", "sigma_u_mps", "sigma_v_mps", "sigma_w_mps", "box_shape", "box_spacing_m",
+                "generation_s", "u_eff_mean_mps", "i_eff", "delta_mean_per_s", "delta_std_per_s"):
+        assert key in r
+    assert r["sigma_1_mps"] == pytest.approx(0.16 * (0.75 * 12 + 5.6))
+    assert r["box_shape"] == [2048, 32, 32] and r["box_spacing_m"] == [1.2, 6.0, 6.0]
+    assert r["from_cache"] is False and r["generation_s"] > 0
+    unit = np.load(r["cache_file"]).astype(float)
+    s1 = r["sigma_1_mps"]
+    hub = s1 * unit[:, :1501, 15:17, 15:17].mean(axis=(2, 3))
+    assert r["sigma_u_mps"] == pytest.approx(hub[0].std(), rel=1e-5)
+    assert r["sigma_v_mps"] == pytest.approx(hub[1].std(), rel=1e-5)
+    assert r["sigma_w_mps"] == pytest.approx(hub[2].std(), rel=1e-5)
+    c = (np.arange(32) - 15.5) * 6.0
+    yy, zz = np.meshgrid(c, c, indexing="ij")
+    inside = yy**2 + zz**2 <= (178.3 / 2) ** 2
+    u = 12.0 * ((119.0 + zz) / 119.0) ** 0.2 + s1 * unit[0, 500:1501]
+    u_eff = u[:, inside].mean(axis=1)
+    dh = (u[:, inside] * yy[inside]).sum(1) / (yy[inside] ** 2).sum()
+    dv = (u[:, inside] * zz[inside]).sum(1) / (zz[inside] ** 2).sum()
+    delta = np.hypot(dh, dv)
+    assert r["u_eff_mean_mps"] == pytest.approx(u_eff.mean(), rel=1e-6)
+    assert r["i_eff"] == pytest.approx(u_eff.std() / u_eff.mean(), rel=1e-4)
+    assert r["delta_mean_per_s"] == pytest.approx(delta.mean(), rel=1e-4)
+    assert r["delta_std_per_s"] == pytest.approx(delta.std(), rel=1e-3)
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["from_cache"] is True and again["sigma_u_mps"] == r["sigma_u_mps"]
+
+
+def test_text_report(tmp_path, capsys):
+    """Without --json the report is readable text with sigma_1 and the rotor-average line."""
+    assert main(["wind", "--model", "ETM", "--wind-speed", "10", "--nx", "1024", "--duration", "100",
+                 "--transient", "20", "--cache-dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "sigma_1        3.3843 m/s (IEC ETM)" in out and "rotor average" in out

@@ -1,0 +1,192 @@
+"""WindField (tlac_core.wind.field): node values, Taylor advection, periodic wrap, lateral
+clamping, the mean profile and the wind direction with the DESIGN.md sign conventions."""
+
+import math
+
+import numpy as np
+import pytest
+from wind_helpers import make_field_boxes
+
+from tlac_core.config import BoxConfig, Case, SiteConfig
+from tlac_core.schema import ConfigError
+from tlac_core.wind import WindField, iec
+
+BOX = BoxConfig(nx=64, ny=8, nz=10, dx=2.0, dy=5.0, dz=4.0)
+ZH = 100.0
+
+
+def field(boxes, theta=(0.0,), alpha=0.0, speed=None, sigma=None, index=None):
+    n = len(theta)
+    index = np.zeros(n, int) if index is None else np.asarray(index)
+    speed = np.full(n, 10.0) if speed is None else speed
+    sigma = np.full(n, 1.5) if sigma is None else sigma
+    return WindField(boxes, BOX, index, speed, sigma, np.asarray(theta), ZH, alpha)
+
+
+def node_grid():
+    y = (np.arange(BOX.ny) - (BOX.ny - 1) / 2) * BOX.dy
+    z = (np.arange(BOX.nz) - (BOX.nz - 1) / 2) * BOX.dz
+    return np.meshgrid(y, z, indexing="ij")
+
+
+def test_sampling_at_grid_nodes_returns_node_values():
+    """At t = i dx/U the hub plane is box plane i; at the lateral nodes the sample is
+    U (1 + z/z_hub)^alpha + sigma box exactly, for u, v, w, in a batch of 3 cases on 2 boxes."""
+    rng = np.random.default_rng(0)
+    boxes = make_field_boxes(rng, 2, BOX)
+    f = field(boxes, theta=(0.0, 0.0, 0.0), alpha=0.2, speed=np.array([10.0, 12.0, 8.0]),
+              sigma=np.array([1.5, 2.0, 1.0]), index=[0, 1, 1])
+    yy, zz = node_grid()
+    planes = np.array([7, 20, 63])
+    t = planes * BOX.dx / f.wind_speed
+    pts = np.broadcast_to(yy, (3,) + yy.shape)
+    u, v, w = f.sample(t, np.zeros_like(pts), pts, np.broadcast_to(zz, pts.shape))
+    for c in range(3):
+        b, i = f.box_index[c], planes[c]
+        prof = f.wind_speed[c] * (1 + zz / ZH) ** 0.2
+        assert np.allclose(u[c], prof + f.sigma_u[c] * boxes[b, 0, i], rtol=0, atol=2e-6)
+        assert np.allclose(v[c], f.sigma_u[c] * boxes[b, 1, i], rtol=0, atol=2e-6)
+        assert np.allclose(w[c], f.sigma_u[c] * boxes[b, 2, i], rtol=0, atol=2e-6)
+
+
+def test_trilinear_between_nodes_and_shapes():
+    """Midway between nodes in x, y, z the sample is the mean of the 8 corners; any trailing
+    point shape (n, 3, 16) is kept and t may be a scalar or one time per case."""
+    rng = np.random.default_rng(1)
+    boxes = make_field_boxes(rng, 1, BOX)
+    f = field(boxes, theta=(0.0, 0.0))
+    yy, zz = node_grid()
+    t = 10.5 * BOX.dx / 10.0
+    y, z = (yy[2, 0] + yy[3, 0]) / 2, (zz[0, 4] + zz[0, 5]) / 2
+    u, _, _ = f.sample(t, np.zeros((2, 1)), np.full((2, 1), y), np.full((2, 1), z))
+    corners = boxes[0, 0, 10:12, 2:4, 4:6]
+    assert u[0, 0] == pytest.approx(10.0 + 1.5 * corners.mean(), abs=1e-5)
+    pts = rng.normal(size=(3, 2, 3, 16)) * 10
+    out = f.sample(np.array([3.0, 3.0]), *pts)
+    assert all(a.shape == (2, 3, 16) for a in out)
+    assert np.array_equal(out[0], f.sample(3.0, *pts)[0])
+
+
+def test_taylor_advection_and_periodic_wrap():
+    """A point d upwind sees at t what the hub sees at t + d/U (box x = U t - x_w), and the field
+    repeats after the box length nx dx / U (periodic in x), also for points behind the rotor."""
+    rng = np.random.default_rng(2)
+    f = field(make_field_boxes(rng, 1, BOX))
+    y, z = np.array([[3.0, -7.0]]), np.array([[1.0, 5.0]])
+    d = 13.0
+    a = f.sample(4.0, np.full((1, 2), -d), y, z)
+    b = f.sample(4.0 + d / 10.0, np.zeros((1, 2)), y, z)
+    assert np.allclose(a, b, atol=1e-6)
+    period = BOX.nx * BOX.dx / 10.0
+    c = f.sample(0.0, np.full((1, 2), 2.5), y, z)  # downwind of the rotor at t = 0: box x < 0
+    e = f.sample(period, np.full((1, 2), 2.5), y, z)
+    assert np.allclose(c, e, atol=1e-6)
+
+
+def test_yawed_taylor_advection_is_along_the_wind():
+    """Under yaw the field is frozen along the wind direction: the point a distance d upwind
+    along (cos theta, sin theta) sees at t what the hub sees at t + d/U (how tlac wind builds
+    its hub time series in one call)."""
+    rng = np.random.default_rng(6)
+    th = math.radians(8.0)
+    f = field(make_field_boxes(rng, 1, BOX), theta=(th,), alpha=0.2)
+    d = np.array([[0.0, 7.0, 19.0, 61.0]])
+    a = f.sample(2.0, -d * math.cos(th), -d * math.sin(th), np.zeros_like(d))
+    for j in range(d.shape[1]):
+        b = f.sample(2.0 + d[0, j] / 10.0, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
+        assert np.allclose([c[0, j] for c in a], [c[0, 0] for c in b], atol=1e-5)
+
+
+def test_lateral_edges_are_clamped():
+    """Beyond the grid in y or z the sample is the edge value (no extrapolation, no wrap)."""
+    rng = np.random.default_rng(3)
+    boxes = make_field_boxes(rng, 1, BOX)
+    f = field(boxes)
+    yy, zz = node_grid()
+    t = 5 * BOX.dx / 10.0
+    u, _, _ = f.sample(t, np.zeros((1, 2)), np.array([[yy[-1, 0] + 40.0, yy[0, 0] - 40.0]]),
+                       np.array([[zz[0, -1] + 30.0, zz[0, 0] - 30.0]]))
+    assert u[0, 0] == pytest.approx(10.0 + 1.5 * boxes[0, 0, 5, -1, -1], abs=1e-5)
+    assert u[0, 1] == pytest.approx(10.0 + 1.5 * boxes[0, 0, 5, 0, 0], abs=1e-5)
+
+
+def test_direction_sign_convention_uniform_wind():
+    """theta > 0 turns the wind towards +y: for a uniform mean wind (zero turbulence) the
+    rotor-frame velocity is U (cos theta, sin theta, 0), so v_r > 0 for theta > 0."""
+    boxes = np.zeros((1, 3) + (BOX.nx, BOX.ny, BOX.nz), np.float32)
+    th = math.radians(8.0)
+    f = field(boxes, theta=(th, -th, 0.0))
+    u, v, w = f.sample(1.0, np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1)))
+    assert np.allclose(u[:, 0], 10.0 * np.cos([th, -th, 0.0]))
+    assert np.allclose(v[:, 0], [10.0 * math.sin(th), -10.0 * math.sin(th), 0.0])
+    assert v[0, 0] > 0 and np.all(w == 0)
+
+
+def test_direction_rotates_turbulence_and_points():
+    """With theta the box is sampled in the wind frame (x_w = x cos + y sin, y_w = -x sin + y cos)
+    and its (u, v) turned back: u_r = u_w cos - v_w sin, v_r = u_w sin + v_w cos."""
+    rng = np.random.default_rng(4)
+    boxes = make_field_boxes(rng, 1, BOX)
+    th = math.radians(10.0)
+    f = field(boxes, theta=(th,))
+    f0 = field(boxes, theta=(0.0,))
+    x, y, z = np.array([[1.3, -4.0]]), np.array([[6.0, -9.0]]), np.array([[2.0, -3.0]])
+    xw, yw = x * math.cos(th) + y * math.sin(th), -x * math.sin(th) + y * math.cos(th)
+    uw, vw, ww = f0.sample(7.0, xw, yw, z)  # theta = 0: wind frame = rotor frame
+    u, v, w = f.sample(7.0, x, y, z)
+    assert np.allclose(u, uw * math.cos(th) - vw * math.sin(th), atol=1e-5)
+    assert np.allclose(v, uw * math.sin(th) + vw * math.cos(th), atol=1e-5)
+    assert np.allclose(w, ww, atol=1e-6)
+
+
+def test_mean_profile_is_larger_above_the_hub():
+    """The normal wind profile: u(z) = U (1 + z/z_hub)^0.2, so larger above the hub."""
+    boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
+    f = field(boxes, alpha=0.2)
+    u, _, _ = f.sample(0.0, np.zeros((1, 3)), np.zeros((1, 3)), np.array([[15.0, 0.0, -15.0]]))
+    assert np.allclose(u[0], 10.0 * np.array([1.15, 1.0, 0.85]) ** 0.2)
+    assert u[0, 0] > u[0, 1] > u[0, 2]
+
+
+def test_bad_construction_input():
+    """Per-case arrays of the wrong length or sign, and box indices out of range, are refused."""
+    boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
+    with pytest.raises(ConfigError, match="wind_speed"):
+        WindField(boxes, BOX, np.array([0]), [0.0], [1.0], [0.0], ZH)
+    with pytest.raises(ConfigError, match="sigma_u"):
+        WindField(boxes, BOX, np.array([0, 0]), [10.0, 10.0], [1.0], [0.0, 0.0], ZH)
+    with pytest.raises(ConfigError, match="box_index"):
+        WindField(boxes, BOX, np.array([1]), [10.0], [1.0], [0.0], ZH)
+    with pytest.raises(ConfigError, match="hub_height"):
+        WindField(boxes, BOX, np.array([0]), [10.0], [1.0], [0.0], -1.0)
+    with pytest.raises(ConfigError, match="boxes"):
+        WindField(boxes[:, :, :32], BOX, np.array([0]), [10.0], [1.0], [0.0], ZH)
+
+
+def test_for_cases_scales_by_iec_sigma_and_shares_boxes(tmp_path, monkeypatch):
+    """for_cases: sigma_1 per case from IEC, one box per distinct seed (tensor built once), the
+    cases' directions; a box too short for the longest case at the highest speed is refused."""
+    from tlac_core.wind import boxes as boxes_mod
+
+    built = []
+    real = boxes_mod.MannTensor
+
+    def counting(*a, **k):
+        built.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(boxes_mod, "MannTensor", counting)
+    box = BoxConfig(nx=128, ny=8, nz=8, dx=2.0, dy=4.0, dz=4.0)
+    cases = [Case(model=m, wind_speed=v, seed=s, direction=math.radians(d), duration=20.0, transient=5.0)
+             for m, v, s, d in [("NTM", 10.0, 3, 0), ("ETM", 12.0, 3, 8), ("NTM", 12.0, 4, -8)]]
+    f = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    assert len(built) == 1 and f.n_boxes == 2
+    assert list(f.box_index) == [0, 0, 1]
+    assert np.allclose(f.sigma_u, [iec.case_sigma(c) for c in cases])
+    assert np.allclose(f.direction, np.radians([0, 8, -8]))
+    assert f.shear_exponent == 0.2
+    with pytest.raises(ConfigError, match="duration"):
+        WindField.for_cases([Case(wind_speed=14.0, duration=20.0, transient=5.0)], box, SiteConfig(), 119.0,
+                            tmp_path, rotor_diameter=20.0)
+    with pytest.raises(ConfigError, match="ny"):
+        WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=178.3)
