@@ -49,6 +49,7 @@ def progress_bar(total: int, label: str, enabled: bool = True):
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc=label, unit="case", file=sys.stderr, leave=True,
+               mininterval=0.2 if sys.stderr.isatty() else 5.0,
                bar_format="{l_bar}{bar}| {n:.1f}/{total} cases [{elapsed}<{remaining}]")
     last = [0.0]
 

@@ -59,20 +59,23 @@ def fit_offsets(wind_speed: np.ndarray, estimates: dict[str, np.ndarray], actual
                 valid: np.ndarray) -> dict[str, np.ndarray]:
     """Mean error (estimate - actual) per distinct case wind speed.
 
-    ``wind_speed`` (n_cases,) [m/s]; ``estimates`` / ``actual``: arrays (n_cases, n_t) for each of
-    :data:`CALIBRATED`; ``valid`` (n_t,) or (n_cases, n_t) marks the samples to use (after the
-    transient). Returns the sorted speeds under ``"wind_speeds"`` and one offset array per quantity.
+    ``wind_speed`` (n_cases,) [m/s] groups the cases; ``estimates`` / ``actual``: arrays
+    (n_cases, n_t) for each of :data:`CALIBRATED` (raw estimates); ``valid`` (n_t,) or
+    (n_cases, n_t) marks the samples to use (after the transient). The table's abscissa is the
+    mean raw U_eff estimate of each group, the signal the estimator looks the offsets up with.
+    Returns ``"wind_speeds"`` (increasing) and one offset array per quantity.
     """
     ws = np.asarray(wind_speed, float)
     mask = np.broadcast_to(np.asarray(valid, bool), next(iter(estimates.values())).shape)
-    speeds = np.unique(ws)
-    out = {"wind_speeds": speeds}
+    groups = np.unique(ws)
+    out = {"wind_speeds": np.array([np.asarray(estimates["u_eff"])[ws == g][mask[ws == g]].mean() for g in groups])}
     for q in CALIBRATED:
         err = np.asarray(estimates[q], float) - np.asarray(actual[q], float)
         if not np.all(np.isfinite(err[mask])):
             raise ConfigError(q, "non-finite", "finite estimates and actual values")
-        out[q] = np.array([err[ws == s][mask[ws == s]].mean() for s in speeds])
-    return out
+        out[q] = np.array([err[ws == g][mask[ws == g]].mean() for g in groups])
+    order = np.argsort(out["wind_speeds"])
+    return {k: v[order] for k, v in out.items()}
 
 
 def default_calibration_path() -> Path:

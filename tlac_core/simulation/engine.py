@@ -8,8 +8,9 @@ All cases of a set advance together (a leading case axis everywhere). Per step o
    writes its outputs into the shared signal mapping;
 3. integrate the plant over the step with classical RK4, the pitch demand held (zero-order hold)
    and the generator torque following its demand through the first-order lag, integrated
-   exactly (its time constant is below the step). Stages 2 and 3 share one wind sample (their
-   blade positions differ by O(dt^2 dOmega/dt)).
+   exactly (its time constant is below the step). Stages 2 and 3 share one wind sample, and the
+   sample of stage 4 serves the next step's start: their blade positions differ by
+   O(dt^2 dOmega/dt), millimetres at the tip, while each sample costs a fifth of a step.
 
 Recording: every channel and every stage output is filtered and decimated to ``output_dt`` with a
 triangular (linear-interpolation) kernel of half-width ``output_dt`` centred on each output time:
@@ -99,8 +100,9 @@ def simulate(
     def hub_wind(t: float) -> np.ndarray:
         return field.sample(t, *hub)[0][:, 0]
 
-    def measure(t: float, x: np.ndarray, pitch_ref: np.ndarray):
-        inflow = field.sample(t, *model.element_positions(x))
+    def measure(t: float, x: np.ndarray, pitch_ref: np.ndarray, inflow=None):
+        if inflow is None:
+            inflow = field.sample(t, *model.element_positions(x))
         ev = model.derivatives(x, pitch_ref, torque, inflow)
         signals: Signals = model.channels(x, ev, torque, pitch_ref)
         signals["hub_wind_speed"] = hub_wind(t)
@@ -122,7 +124,7 @@ def simulate(
     for k in range(n_steps):
         t = k * dt
         if k:
-            ev, signals_t = measure(t, x, pitch_ref)
+            ev, signals_t = measure(t, x, pitch_ref, inflow_end)
             signals.update(signals_t)
         for stage in stages:
             stage.step(signals)
@@ -141,7 +143,8 @@ def simulate(
         k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
         k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
         x4 = x + dt * k3
-        k4 = model.derivatives(x4, pitch_ref, q_end, field.sample(t + dt, *model.element_positions(x4))).dx
+        inflow_end = field.sample(t + dt, *model.element_positions(x4))
+        k4 = model.derivatives(x4, pitch_ref, q_end, inflow_end).dx
         x += (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         model.enforce_limits(x)
         torque = q_end

@@ -14,6 +14,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from tlac_core.config import BoxConfig, Case, SiteConfig
@@ -23,7 +24,6 @@ from tlac_core.wind.boxes import iter_unit_boxes
 
 __all__ = ["WindField"]
 
-_CORNERS = np.array([(bx, by, bz) for bx in (0, 1) for by in (0, 1) for bz in (0, 1)])
 
 
 def _hub_height(value) -> float:
@@ -54,9 +54,9 @@ class WindField:
     power-law ``shear_exponent`` [-] of the mean profile.
 
     The boxes are copied once into an internal node-major layout, 4 float32 per node (u, v, w and
-    a slot that carries the profile through the final matmul; 1/3 more memory than the boxes),
-    so that one 16-byte gather fetches all components of a corner. :meth:`sample` reuses work
-    buffers between calls, so one field must not be sampled from several threads at once.
+    padding; 1/3 more memory than the boxes), so that a corner's components share a cache line;
+    :meth:`sample` is a compiled loop over the points (numba: the numpy version spent ~0.1 ms per
+    call of the simulation hot loop in small-array overhead).
     """
 
     def __init__(self, boxes, box: BoxConfig, box_index, wind_speed, sigma_u, direction,
@@ -84,7 +84,6 @@ class WindField:
         self._nodes = np.zeros((nb, nx + 1, ny, nz, 4), dtype=np.float32)
         for b in range(nb):
             self._set_box(b, boxes[b])
-        self._gather = self._nodes.reshape(-1, 4).view(np.complex128).reshape(-1)
         self._precompute()
 
     def _set_box(self, b: int, unit: np.ndarray) -> None:
@@ -96,34 +95,9 @@ class WindField:
         self._nodes[b, -1] = self._nodes[b, 0]
 
     def _precompute(self) -> None:
-        b = self.box
-        n, nx, ny, nz = self.n_cases, b.nx, b.ny, b.nz
-        col = (lambda a: np.ascontiguousarray(a, dtype=float).reshape(n, 1))
-        c, s = np.cos(self.direction), np.sin(self.direction)
-        self._u_dx = col(self.wind_speed / b.dx)
-        sc, ss = self.sigma_u * c, self.sigma_u * s
-        # rows: box x (negated x_w, the U t term is added per call) and lateral y_w, in grid units
-        self._rx = np.stack([col(-c / b.dx), col(-s / b.dy)])
-        self._ry = np.stack([col(-s / b.dx), col(c / b.dy)])
-        self._inv_dz = 1.0 / b.dz
-        self._lat_hi = np.array([ny - 1.0, nz - 1.0]).reshape(2, 1, 1) * (1.0 - 1e-12)
-        # row vector (u_w, v_w, w_w, profile) times rot = (u_r, v_r, w_r, 0): sigma_u scales the
-        # box, theta turns (u, v), the profile slot adds U (cos theta, sin theta)
-        rot = np.zeros((n, 4, 4), dtype=np.float32)
-        rot[:, 0, 0], rot[:, 0, 1] = sc, ss
-        rot[:, 1, 0], rot[:, 1, 1] = -ss, sc
-        rot[:, 2, 2] = self.sigma_u
-        rot[:, 3, 0], rot[:, 3, 1] = self.wind_speed * c, self.wind_speed * s
-        self._rot = rot
-        sx = ny * nz
-        self._strides = np.array([sx, nz, 1], dtype=np.intp).reshape(3, 1, 1)
-        self._xbox = col(self.box_index * (nx + 1)).astype(np.intp)
-        self._off8 = (_CORNERS @ np.array([sx, nz, 1])).astype(np.intp).reshape(8, 1)
-        self._xmask = nx - 1 if nx & (nx - 1) == 0 else None  # power of two: wrap with a bit mask
+        self._cos = np.cos(self.direction)
+        self._sin = np.sin(self.direction)
         self._inv_zh = 1.0 / self.hub_height
-        self._offset = np.zeros((3, n, 1))  # row 0: U t/dx per call; rows 1-2: hub mid-grid
-        self._offset[1:] = np.array([(ny - 1) / 2.0, (nz - 1) / 2.0]).reshape(2, 1, 1)
-        self._work: dict[int, dict[str, np.ndarray]] = {}
 
     @classmethod
     def for_cases(cls, cases: Sequence[Case], box: BoxConfig, site: SiteConfig, hub_height: float,
@@ -171,21 +145,6 @@ class WindField:
 
     # -- the hot path -----------------------------------------------------------------------
 
-    def _workspace(self, m: int) -> dict[str, np.ndarray]:
-        # Reused work buffers per point count: fresh allocations of these sizes cost more than
-        # the arithmetic (page faults). This makes sample() not thread-safe (one field per thread).
-        ws = self._work.get(m)
-        if ws is None:
-            n = self.n_cases * m
-            ws = {"pos": np.empty((3, self.n_cases, m)), "offset": self._offset.copy(),
-                  "idx": np.empty((8, n), dtype=np.intp),
-                  "gathered": np.empty((8, n), dtype=np.complex128),
-                  "r": np.empty((4, 4 * n), dtype=np.float32), "s": np.empty((2, 4 * n), dtype=np.float32)}
-            if len(self._work) > 8:
-                self._work.clear()
-            self._work[m] = ws
-        return ws
-
     def sample(self, t, x, y, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Velocity (u, v, w) [m/s] in the rotor frame at time ``t`` [s] (scalar or (n,)) and
         rotor-frame points ``x, y, z`` [m] relative to the hub, shape (n, ...) (n = cases).
@@ -193,68 +152,63 @@ class WindField:
         Trilinear in the box (periodic along the wind, clamped at the lateral edges), turbulence
         sigma_u * box, plus the mean profile U (z_abs / z_hub)^alpha along the wind."""
         x, y, z = np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(z, dtype=float)
-        shape = x.shape
-        if y.shape != shape or z.shape != shape:
-            shape = np.broadcast_shapes(x.shape, y.shape, z.shape)
-            x, y, z = (np.broadcast_to(a, shape) for a in (x, y, z))
+        shape = np.broadcast_shapes(x.shape, y.shape, z.shape)
         n = self.n_cases
         if not shape or shape[0] != n:
             raise ValueError(f"points must have a leading case axis of length {n}, got shape {shape}")
-        x, y, z = x.reshape(n, -1), y.reshape(n, -1), z.reshape(n, -1)
-        t = np.asarray(t, dtype=float)
-        ws = self._workspace(x.shape[1])
-        # fractional grid coordinates (box x, y, z): box x = (U t - x_w)/dx with
-        # x_w = x cos + y sin; lateral y_w = y cos - x sin and z, offset so the hub is mid-grid
-        pos, offset = ws["pos"], ws["offset"]
-        np.multiply(x, self._rx, out=pos[:2])
-        pos[:2] += y * self._ry
-        np.multiply(z, self._inv_dz, out=pos[2])
-        np.multiply(self._u_dx, t.reshape(n, 1) if t.ndim else t, out=offset[0])
-        pos += offset
-        lat = pos[1:]
-        # clamp at the lateral edges; the upper bound is a hair below the last node so that the
-        # floor stays a valid lower corner (the weight there is 1 - 1e-12)
-        np.maximum(lat, 0.0, out=lat)
-        np.minimum(lat, self._lat_hi, out=lat)
-        ipos = np.floor(pos)
-        weights = np.subtract(pos, ipos, dtype=np.float32)
-        ii = ipos.astype(np.intp)
-        if self._xmask is not None:
-            ii[0] &= self._xmask
-        else:
-            ii[0] %= self.box.nx
-        ii[0] += self._xbox  # the case's box, in x-planes of the stacked (padded) boxes
-        ii *= self._strides
-        base = ii.sum(axis=0)
-        # one gather of 8 corners x 4 float32 per point (indices are in range by construction),
-        # then three linear stages (x, y, z); the large buffers are reused between calls
-        idx, gathered, r, s = ws["idx"], ws["gathered"], ws["r"], ws["s"]
-        np.add(self._off8, base.reshape(1, -1), out=idx)
-        np.take(self._gather, idx, mode="clip", out=gathered)
-        g = gathered.view(np.float32)
-        w4 = np.repeat(weights.reshape(3, -1), 4, axis=1)
-        np.subtract(g[4:8], g[0:4], out=r)
-        r *= w4[0]
-        r += g[0:4]
-        np.subtract(r[2:4], r[0:2], out=s)
-        s *= w4[1]
-        s += r[0:2]
-        q = s[1] - s[0]
-        q *= w4[2]
-        q += s[0]
-        q = q.reshape(n, -1, 4)
-        # the 4th (pad) slot carries the mean-profile shape, so that one batched matmul per case
-        # gives sigma_u * (rotated turbulence) + U (z_abs/z_hub)^alpha (cos, sin) at once
-        if self.shear_exponent:
-            prof = z * self._inv_zh
-            prof += 1.0
-            np.maximum(prof, 0.0, out=prof)
-            np.power(prof, self.shear_exponent, out=q[..., 3], dtype=np.float32, casting="same_kind")
-        else:
-            q[..., 3] = 1.0
-        vel = np.matmul(q, self._rot)
-        out = np.empty((3,) + q.shape[:2])
-        for c in range(3):  # three strided copies beat one strided astype
-            out[c] = vel[..., c]
-        u, v, w = out
-        return u.reshape(shape), v.reshape(shape), w.reshape(shape)
+        x, y, z = (np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(n, -1) for a in (x, y, z))
+        t = np.broadcast_to(np.asarray(t, dtype=float), (n,))
+        out = np.empty((3, n, x.shape[1]))
+        b = self.box
+        _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
+                       self._sin, b.dx, b.dy, b.dz, self._inv_zh, self.shear_exponent, out)
+        return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, alpha, out):
+    """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
+
+    ``nodes`` (n_boxes, nx + 1, ny, nz, 4) float32 holds u, v, w of each node with plane nx a
+    copy of plane 0, so the periodic wrap needs only the lower corner modulo nx."""
+    nx = nodes.shape[1] - 1
+    ny, nz = nodes.shape[2], nodes.shape[3]
+    y_hi = (ny - 1) * (1.0 - 1e-12)
+    z_hi = (nz - 1) * (1.0 - 1e-12)
+    for c in range(x.shape[0]):
+        bi = box_index[c]
+        ct, st = cos_t[c], sin_t[c]
+        shift = speed[c] * t[c] / dx
+        for p in range(x.shape[1]):
+            xr, yr, zr = x[c, p], y[c, p], z[c, p]
+            # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
+            fx = shift - (xr * ct + yr * st) / dx
+            fy = min(max((yr * ct - xr * st) / dy + 0.5 * (ny - 1), 0.0), y_hi)
+            fz = min(max(zr / dz + 0.5 * (nz - 1), 0.0), z_hi)
+            gx = math.floor(fx)
+            wx = fx - gx
+            ix = int(gx) % nx
+            iy = int(fy)
+            iz = int(fz)
+            wy = fy - iy
+            wz = fz - iz
+            vel0 = 0.0
+            vel1 = 0.0
+            vel2 = 0.0
+            for k in range(3):
+                c00 = nodes[bi, ix, iy, iz, k] * (1 - wx) + nodes[bi, ix + 1, iy, iz, k] * wx
+                c01 = nodes[bi, ix, iy, iz + 1, k] * (1 - wx) + nodes[bi, ix + 1, iy, iz + 1, k] * wx
+                c10 = nodes[bi, ix, iy + 1, iz, k] * (1 - wx) + nodes[bi, ix + 1, iy + 1, iz, k] * wx
+                c11 = nodes[bi, ix, iy + 1, iz + 1, k] * (1 - wx) + nodes[bi, ix + 1, iy + 1, iz + 1, k] * wx
+                val = (c00 * (1 - wz) + c01 * wz) * (1 - wy) + (c10 * (1 - wz) + c11 * wz) * wy
+                if k == 0:
+                    vel0 = val
+                elif k == 1:
+                    vel1 = val
+                else:
+                    vel2 = val
+            ratio = max(zr * inv_zh + 1.0, 0.0)
+            prof = speed[c] * (ratio**alpha if alpha != 0.0 else 1.0)
+            out[0, c, p] = sigma[c] * (vel0 * ct - vel1 * st) + prof * ct
+            out[1, c, p] = sigma[c] * (vel0 * st + vel1 * ct) + prof * st
+            out[2, c, p] = sigma[c] * vel2

@@ -1,0 +1,66 @@
+"""The TLAC detector's statistics computed offline on stored estimator signals.
+
+The same filters and buffers as the online supervisor (tlac_core.control.tlac): the estimates
+are low-passed by the supervisor's own second-order filter (scipy.signal.lfilter with its
+coefficients, started in steady state), the resultant shear's running mean and std come from
+the offline twin of the online running buffer, both from the start of the run as online.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from tlac_core.analysis.runs import RunData
+from tlac_core.control import filters
+from tlac_core.control.tlac import FILTER_DAMPING
+from tlac_core.schema import ConfigError
+
+__all__ = ["DetectorStatistics", "detector_statistics", "lowpass_like_supervisor"]
+
+ESTIMATES = ("est_u_eff", "est_delta_v", "est_delta_h")
+
+
+def lowpass_like_supervisor(x: np.ndarray, cutoff: float, dt: float) -> np.ndarray:
+    """The supervisor's low-pass along the last axis, from steady state at the first sample."""
+    f = filters.lowpass2(cutoff, FILTER_DAMPING, dt)
+    b = np.array([f.b0, f.b1, f.b2])
+    a = np.array([1.0, f.a1, f.a2])
+    zi = signal.lfilter_zi(b, a)
+    y, _ = signal.lfilter(b, a, x, axis=-1, zi=zi[None, :] * x[..., :1])
+    return y
+
+
+@dataclass(frozen=True, eq=False)
+class DetectorStatistics:
+    """Detector signals (n_cases, n_t): filtered wind speed [m/s], resultant shear and its short-
+    and long-buffer statistics [1/s]; ``short_ready`` / ``long_ready`` (n_t,) mark full buffers."""
+
+    u_f: np.ndarray
+    delta: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    long_mean: np.ndarray
+    long_std: np.ndarray
+    short_ready: np.ndarray
+    long_ready: np.ndarray
+
+
+def detector_statistics(runs: RunData, cutoff: float, t_bs: float, t_bl: float) -> DetectorStatistics:
+    """Statistics of the supervisor on the stored estimates of ``runs`` (cut-off [Hz], buffer
+    lengths [s])."""
+    missing = [k for k in ESTIMATES if not runs.has(k)]
+    if missing:
+        raise ConfigError("runs", missing, "runs with the estimator's channels (est_u_eff, est_delta_v, est_delta_h)")
+    dt = runs.dt
+    if not 0 < cutoff < 0.5 / dt:
+        raise ConfigError("cutoff", cutoff, f"0 < cutoff < {0.5 / dt:g} Hz (Nyquist of the stored signals)")
+    u_f, dv, dh = (lowpass_like_supervisor(np.asarray(runs[k], float), cutoff, dt) for k in ESTIMATES)
+    delta = np.hypot(dv, dh)
+    n_s, n_l = max(1, round(t_bs / dt)), max(1, round(t_bl / dt))
+    mean, std = filters.window_statistics(delta, n_s)
+    l_mean, l_std = filters.window_statistics(delta, n_l)
+    idx = np.arange(runs.time.size)
+    return DetectorStatistics(u_f, delta, mean, std, l_mean, l_std, idx >= n_s - 1, idx >= n_l - 1)

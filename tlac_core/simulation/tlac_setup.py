@@ -1,0 +1,54 @@
+"""The closed loop with the TLAC supervisor between the estimator and the baseline controller."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from tlac_core.config import Case
+from tlac_core.control.baseline import BaselineController
+from tlac_core.control.stage import Stage
+from tlac_core.control.tlac import ThresholdTable, TlacParams, TlacSupervisor
+from tlac_core.estimation.estimator import WindEstimator
+from tlac_core.schema import ConfigError, to_dict
+from tlac_core.simulation.setup import Setup
+from tlac_core.turbine.model import TurbineModel
+
+__all__ = ["TlacSetup"]
+
+
+@dataclass(frozen=True)
+class TlacSetup(Setup):
+    """A :class:`Setup` whose stages are estimator -> TLAC supervisor -> baseline controller.
+
+    ``thresholds`` and the resolved filter ``cutoff`` [Hz] come from baseline runs (see
+    tlac_core.workflow); the derating strategy is the supervisor's.
+    """
+
+    tlac: TlacParams = field(default_factory=TlacParams)
+    thresholds: ThresholdTable | None = None
+    cutoff: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.thresholds is None:
+            raise ConfigError("thresholds", None, "a threshold table computed from baseline runs")
+        if not self.cutoff > 0:
+            raise ConfigError("cutoff", self.cutoff, "a resolved cut-off frequency > 0 Hz")
+        if self.strategy != self.tlac.strategy:
+            raise ConfigError("strategy", self.strategy, f"the supervisor's strategy ({self.tlac.strategy})")
+
+    @property
+    def controller_name(self) -> str:
+        return "tlac"
+
+    def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
+        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
+                TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
+                BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
+
+    def descriptor(self) -> dict[str, Any]:
+        d = super().descriptor()
+        d.update(tlac=to_dict(self.tlac, edge=False), thresholds=to_dict(self.thresholds, edge=False),
+                 cutoff=self.cutoff)
+        return d

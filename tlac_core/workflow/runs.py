@@ -1,0 +1,47 @@
+"""Case sets in the store: run what is missing, load what is there as RunData."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from tlac_core.analysis.runs import RunData
+from tlac_core.config import Case
+from tlac_core.schema import ConfigError
+from tlac_core.simulation.runner import RunSummary, run_cases
+from tlac_core.simulation.setup import Setup
+
+__all__ = ["case_row", "load_runs", "ensure_runs", "missing_cases"]
+
+
+def case_row(case: Case) -> dict:
+    """The RunData case row of ``case``."""
+    return {"model": case.model, "dlc": case.dlc, "wind_speed": case.wind_speed, "seed": case.seed,
+            "direction_deg": round(math.degrees(case.direction), 9), "turbulence_class": case.turbulence_class,
+            "transient": case.transient, "label": case.label}
+
+
+def missing_cases(store, setup: Setup, cases: Sequence[Case]) -> list[Case]:
+    """The cases of ``cases`` that ``store`` does not hold for ``setup``."""
+    return [c for c in cases if not store.contains(store.key_for(setup.key_spec(c)))]
+
+
+def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
+    """The stored channels of ``cases`` run with ``setup``; raises ConfigError when one is missing."""
+    entries, rows, units = [], [], None
+    for c in cases:
+        e = store.get(store.key_for(setup.key_spec(c)))
+        if e is None:
+            raise ConfigError("runs", c.label, f"a stored run of this case with setup {setup.digest} "
+                              "(run `tlac simulate` first)")
+        entries.append(e.arrays)
+        rows.append(case_row(c))
+        units = units or {k: tuple(v) for k, v in e.meta.get("units", {}).items()}
+    return RunData.from_cases(entries, rows, units or {})
+
+
+def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, progress=None,
+                cache_dir=None) -> tuple[RunData, RunSummary]:
+    """Run the missing cases, then load all of them."""
+    summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir)
+    return load_runs(store, setup, cases), summary
