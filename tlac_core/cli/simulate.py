@@ -59,37 +59,36 @@ def make_executor(kind: str, workers: int | None, scheduler: str | None = None):
         yield client.get_executor()
 
 
-def build_setup(controller: str, params_path: str | None, turbine_path=None, controller_path=None):
-    from tlac_core.control.baseline import load_controller
-    from tlac_core.simulation.setup import default_setup
-    from tlac_core.turbine.definition import load_turbine
-
-    if controller != "baseline":
-        from tlac_core.simulation import tlac_setup  # the TLAC supervisor (issue: TLAC in the loop)
-
-        return tlac_setup.setup_for(params_path, turbine_path, controller_path)
-    if params_path is not None:
-        raise ConfigError("--params", params_path, "only with --controller tlac")
-    return default_setup(turbine=load_turbine(turbine_path), controller=load_controller(controller_path))
-
-
 def run(args) -> int:
+    from tlac_core.cli._tlac import baseline_setup, load_params
     from tlac_core.simulation.cases import resolve_case_set
     from tlac_core.simulation.runner import run_cases
+    from tlac_core.workflow.tlac import run_tlac
 
+    if args.controller not in ("baseline", "tlac"):
+        raise ConfigError("--controller", args.controller, "baseline or tlac")
+    if args.params is not None and args.controller != "tlac":
+        raise ConfigError("--params", args.params, "only with --controller tlac")
     workers = None if args.workers is None else number("--workers", args.workers, int, 1, 256)
     case_set = resolve_case_set(args.case_set)
-    setup = build_setup(args.controller, args.params, args.turbine, args.controller_file)
+    base = baseline_setup(args)
+    params = load_params(args.params) if args.controller == "tlac" else None
     store = open_store(args)
     cases = case_set.cases()
+    show = sys.stderr.isatty() or not args.json
     with make_executor(args.executor, workers, args.dask_scheduler) as ex, \
-            progress_bar(len(cases), f"{case_set.name} {setup.controller_name}", sys.stderr.isatty() or
-                         not args.json) as update:
-        summary = run_cases(cases, setup, store, executor=ex, progress=update)
+            progress_bar(len(cases), f"{case_set.name} {args.controller}", show) as update:
+        if params is None:
+            summary = run_cases(cases, base, store, executor=ex, progress=update)
+        else:
+            run = run_tlac(store, params, cases, base, executor=ex, progress=update)
+            summary = run.tlac_summary
+            if run.baseline_summary.computed and not args.json:
+                print(f"baseline: {run.baseline_summary.computed} case(s) computed for the thresholds")
+    d = summary.as_dict()
     if args.json:
-        print_json(summary.as_dict())
+        print_json(d)
     else:
-        d = summary.as_dict()
         print(f"{d['cases']} cases: {d['computed']} computed, {d['from_store']} from the store, "
               f"{d['wall_s']:.1f} s wall, {d['turbine_s_per_wall_s']:.0f} turbine-s per wall-s; store: {store.root}")
     return 0

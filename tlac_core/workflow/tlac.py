@@ -11,7 +11,7 @@ from tlac_core.control.tlac import TlacParams
 from tlac_core.simulation.setup import Setup
 from tlac_core.simulation.tlac_setup import TlacSetup
 
-__all__ = ["auto_cutoff", "FALLBACK_CUTOFF", "prepare_tlac", "PreparedTlac"]
+__all__ = ["auto_cutoff", "FALLBACK_CUTOFF", "prepare_tlac", "PreparedTlac", "TlacRun", "run_tlac"]
 
 #: Used when the coherence never falls to 0.5 within the resolved band (documented in the README).
 FALLBACK_CUTOFF = 0.08
@@ -44,3 +44,47 @@ def prepare_tlac(params: TlacParams, baseline_setup: Setup, baseline: RunData,
     base["strategy"] = params.strategy
     setup = TlacSetup(**base, tlac=params, thresholds=thr.table, cutoff=f_c)
     return PreparedTlac(setup, thr, f_c)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class TlacRun:
+    """Baseline and TLAC runs of one case set with one parameter set, and the open-loop replay."""
+
+    baseline: RunData
+    prepared: PreparedTlac
+    tlac: RunData | None
+    replay: object  #: tlac_core.analysis.replay.ReplayResult
+    baseline_summary: object = None  #: RunSummary of the baseline phase
+    tlac_summary: object = None  #: RunSummary of the closed-loop phase (None without it)
+
+
+def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executor=None, progress=None,
+             closed_loop: bool = True, cache_dir=None) -> TlacRun:
+    """Make sure the baseline runs exist, prepare the supervisor from them, replay it, and (with
+    ``closed_loop``) run the cases with TLAC in the loop. ``progress(done, total)`` counts cases
+    over both phases."""
+    from tlac_core.analysis.replay import replay
+    from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases
+
+    n = len(cases)
+    todo_base = len(missing_cases(store, baseline_setup, cases))
+
+    def phase(already: int, todo: int, total: int):
+        """Map run_cases' (done incl. stored, n) onto one bar over both phases."""
+        if progress is None:
+            return None
+        return lambda done, _n: progress(already + done - (n - todo), total)
+
+    baseline, base_summary = ensure_runs(store, baseline_setup, cases, executor=executor, cache_dir=cache_dir,
+                              progress=phase(0, todo_base, todo_base + (n if closed_loop else 0)))
+    prepared = prepare_tlac(params, baseline_setup, baseline)
+    rep = replay(baseline, params, prepared.setup.thresholds, prepared.cutoff,
+                 baseline_setup.turbine.generator.rated_power, statistics=prepared.thresholds.statistics)
+    tlac = tlac_summary = None
+    if closed_loop:
+        todo_tlac = len(missing_cases(store, prepared.setup, cases))
+        tlac, tlac_summary = ensure_runs(store, prepared.setup, cases, executor=executor, cache_dir=cache_dir,
+                              progress=phase(todo_base, todo_tlac, todo_base + todo_tlac))
+    elif not missing_cases(store, prepared.setup, cases):
+        tlac = load_runs(store, prepared.setup, cases)
+    return TlacRun(baseline, prepared, tlac, rep, base_summary, tlac_summary)
