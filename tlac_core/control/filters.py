@@ -118,8 +118,9 @@ class RateLimiter:
 class RunningWindow:
     """Mean and (population) standard deviation over the last ``length`` samples, O(1) per step.
 
-    Running sums of x and x^2 over a ring buffer; the sums are recomputed exactly once per
-    ``length`` steps so rounding cannot drift. Until the buffer is full the statistics cover the
+    A sliding Welford update of the mean and the sum of squared deviations over a ring buffer
+    (numerically stable: no difference of large sums), recomputed exactly once per ``length``
+    steps so rounding cannot accumulate. Until the buffer is full the statistics cover the
     samples seen so far (``full`` tells when the window is complete).
     """
 
@@ -128,8 +129,8 @@ class RunningWindow:
             raise ValueError(f"length: got {length}; allowed: >= 1 sample")
         self.length = int(length)
         self.buffer = np.zeros((self.length, *np.atleast_1d(np.zeros(shape)).shape))
-        self.s1 = np.zeros(self.buffer.shape[1:])
-        self.s2 = np.zeros(self.buffer.shape[1:])
+        self.mean = np.zeros(self.buffer.shape[1:])
+        self.m2 = np.zeros(self.buffer.shape[1:])
         self.count = 0
         self.pos = 0
 
@@ -139,33 +140,42 @@ class RunningWindow:
 
     def step(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Push ``x``; return (mean, std) over the window."""
-        old = self.buffer[self.pos]
-        self.s1 = self.s1 + x - old
-        self.s2 = self.s2 + x * x - old * old
+        x = np.asarray(x, float)
+        if self.count < self.length:  # growing window: plain Welford
+            self.count += 1
+            d = x - self.mean
+            self.mean = self.mean + d / self.count
+            self.m2 = self.m2 + d * (x - self.mean)
+        else:  # sliding: replace the oldest sample
+            old = self.buffer[self.pos]
+            new_mean = self.mean + (x - old) / self.length
+            self.m2 = self.m2 + (x - old) * (x - new_mean + old - self.mean)
+            self.mean = new_mean
+            self.count += 1
         self.buffer[self.pos] = x
         self.pos = (self.pos + 1) % self.length
-        self.count += 1
         n = min(self.count, self.length)
-        if self.pos == 0:  # once per window: exact sums, no drift
-            self.s1 = self.buffer.sum(axis=0)
-            self.s2 = np.square(self.buffer).sum(axis=0)
-        mean = self.s1 / n
-        var = np.maximum(self.s2 / n - mean * mean, 0.0)
-        return mean, np.sqrt(var)
+        if self.pos == 0:  # once per window: exact, so rounding cannot accumulate
+            self.mean = self.buffer.mean(axis=0)
+            self.m2 = np.square(self.buffer - self.mean).sum(axis=0)
+        return self.mean, np.sqrt(np.maximum(self.m2, 0.0) / n)
 
 
 def window_statistics(signal: np.ndarray, length: int) -> tuple[np.ndarray, np.ndarray]:
     """Offline twin of :class:`RunningWindow` along the last axis: the mean and std after every
-    sample over the last ``length`` samples (fewer at the start), as the online buffer sees them."""
+    sample over the last ``length`` samples (fewer at the start), as the online buffer sees them.
+
+    Cumulative sums of the signal less its row mean (which keeps the cancellation in
+    E[x^2] - E[x]^2 small for offset signals such as a mean shear)."""
     x = np.asarray(signal, float)
-    c1 = np.cumsum(x, axis=-1)
-    c2 = np.cumsum(x * x, axis=-1)
+    ref = x.mean(axis=-1, keepdims=True)
+    z = x - ref
     pad = np.zeros(x.shape[:-1] + (1,))
-    c1 = np.concatenate([pad, c1], axis=-1)
-    c2 = np.concatenate([pad, c2], axis=-1)
+    c1 = np.concatenate([pad, np.cumsum(z, axis=-1)], axis=-1)
+    c2 = np.concatenate([pad, np.cumsum(z * z, axis=-1)], axis=-1)
     idx = np.arange(1, x.shape[-1] + 1)
     lo = np.maximum(idx - length, 0)
     n = idx - lo
-    mean = (c1[..., idx] - c1[..., lo]) / n
-    var = np.maximum((c2[..., idx] - c2[..., lo]) / n - mean * mean, 0.0)
-    return mean, np.sqrt(var)
+    mean_z = (c1[..., idx] - c1[..., lo]) / n
+    var = np.maximum((c2[..., idx] - c2[..., lo]) / n - mean_z * mean_z, 0.0)
+    return mean_z + ref, np.sqrt(var)

@@ -1,0 +1,50 @@
+"""TLAC in the loop: replay vs closed loop, and the outcome on ETM at 14 m/s (slow: short runs)."""
+
+import numpy as np
+import pytest
+
+from tlac_core.config import BoxConfig, Case
+from tlac_core.control.tlac import TlacParams
+from tlac_core.simulation.setup import default_setup
+from tlac_core.store import Store
+from tlac_core.workflow.reports import derated_fractions
+from tlac_core.workflow.tlac import run_tlac
+
+pytestmark = pytest.mark.slow
+
+
+def test_replay_and_closed_loop_agree_on_the_first_trigger(tmp_path):
+    """Before the first trigger the closed loop is the baseline (P_sp = 1), so the detector sees
+    the same estimates; the replay runs on the stored 10 Hz signals, the loop at 20 Hz."""
+    setup = default_setup(box=BoxConfig(nx=2048))
+    cases = [Case(model=m, wind_speed=14.0, seed=s, duration=170.0, transient=40.0)
+             for m in ("NTM", "ETM") for s in (1, 2)]
+    params = TlacParams(t_bs=30.0, t_bl=120.0, quantile=0.6, long_buffer=False)
+    run = run_tlac(Store(tmp_path / "s"), params, cases, setup, cache_dir=tmp_path / "c")
+    replay_first = run.replay.first_trigger
+    loop = run.tlac
+    after = loop.time >= 40.0
+    derated = (loop["power_setpoint"] < 1 - 1e-9) & after
+    loop_first = np.where(derated.any(1), loop.time[np.argmax(derated, 1)], np.nan)
+    triggered = np.isfinite(replay_first) & np.isfinite(loop_first)
+    assert triggered.sum() >= 2, (replay_first, loop_first)
+    np.testing.assert_allclose(loop_first[triggered], replay_first[triggered], atol=1.0)
+    np.testing.assert_array_equal(np.isfinite(replay_first), np.isfinite(loop_first))
+
+
+def test_default_tlac_lowers_the_etm_14_tower_extreme(tmp_path):
+    """Outcome check on ETM 14 m/s with default parameters (thresholds over NTM + ETM at 14 m/s,
+    2 seeds each, 700 s): the largest tower-bottom fore-aft moment of the ETM cases drops; the
+    NTM derated time fraction is printed (reported, not forced)."""
+    setup = default_setup()
+    cases = [Case(model=m, wind_speed=14.0, seed=s) for m in ("NTM", "ETM") for s in (1, 2)]
+    run = run_tlac(Store(tmp_path / "s"), TlacParams(), cases, setup, cache_dir=tmp_path / "c")
+    etm = (run.baseline.cases["model"] == "ETM").to_numpy()
+    after = run.baseline.time >= 100.0
+    base_max = run.baseline["tower_base_fa"][etm][:, after].max()
+    tlac_max = run.tlac["tower_base_fa"][etm][:, after].max()
+    fractions = derated_fractions(run.tlac)
+    print(f"ETM 14 m/s max tower-bottom FA: baseline {base_max / 1e6:.1f} MN m, TLAC {tlac_max / 1e6:.1f} MN m; "
+          f"derated NTM {fractions['ntm']:.3f}, ETM {fractions['etm']:.3f}")
+    assert tlac_max < base_max
+    assert fractions["etm"] > fractions["ntm"]
