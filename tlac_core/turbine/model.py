@@ -69,7 +69,7 @@ class Evaluation(NamedTuple):
     aero_torque: np.ndarray  #: (n,) [N m]
     rotor_force_x: np.ndarray  #: aerodynamic rotor force along ground x (n,) [N]
     aero_tilt: np.ndarray  #: aerodynamic moment about ground y at the rotor centre (n,) [N m]
-    frames: Frames
+    azimuth: np.ndarray  #: rotor azimuth of the evaluated states (n,) [rad]
 
 
 #: Columns of ``Evaluation.blade_sums``: sums over a blade's elements of p_n dr, p_t dr,
@@ -300,7 +300,7 @@ class TurbineModel:
             self._no_elem if element_out is None else element_out,
         )
         return Evaluation(dx, sums, acc_f, case[:, 0], case[:, 1], case[:, 2], case[:, 3], case[:, 4],
-                          self.frames(x[:, StateLayout.AZIMUTH]))
+                          x[:, StateLayout.AZIMUTH].copy())
 
     # -- load channels ----------------------------------------------------------------------
     def channels(
@@ -317,7 +317,7 @@ class TurbineModel:
         inertia of tower and blades, and the P-delta moment of the tower-top mass.
         """
         L, el, sc, t = self.layout, self.el, self.sc, self.turbine
-        f, bs = ev.frames, ev.blade_sums
+        f, bs = self.frames(ev.azimuth), ev.blade_sums
         cc, sn, ct, st = self.cos_cone, self.sin_cone, self.cos_tilt, self.sin_tilt
         omega, q_t, q_f = x[:, L.OMEGA], x[:, L.TOWER_Q], x[:, L.FLAP_Q]
         om2 = (omega * omega)[:, None]

@@ -30,6 +30,7 @@ __all__ = [
     "coefficient_tables",
     "OperatingPoints",
     "operating_points",
+    "solve_operating_points",
 ]
 
 _AZIMUTHS = (0.0, math.pi / 3.0)  # with three blades: six blade positions 60 deg apart
@@ -221,7 +222,21 @@ def _bisect(f, lo: np.ndarray, hi: np.ndarray, iters: int = 40) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
+_CURVES: dict[tuple, OperatingPoints] = {}  # per-process memo: every batch asks for the same curves
+
+
 def operating_points(model: TurbineModel, schedule: Schedule, wind_speeds) -> OperatingPoints:
+    """Steady operating points (memoised per process) at ``wind_speeds``; see :func:`solve_operating_points`."""
+    u = tuple(float(v) for v in np.atleast_1d(np.asarray(wind_speeds, float)))
+    key = (model.turbine.digest, model.n_elements, model.rho, schedule, u)
+    if key not in _CURVES:
+        if len(_CURVES) > 64:
+            _CURVES.clear()
+        _CURVES[key] = solve_operating_points(model, schedule, u)
+    return _CURVES[key]
+
+
+def solve_operating_points(model: TurbineModel, schedule: Schedule, wind_speeds) -> OperatingPoints:
     """Steady operating points at ``wind_speeds`` [m/s] under ``schedule``: K Omega^2 torque
     between the minimum and rated speeds at the minimum pitch, the speed held at the minimum or at
     rated speed outside that band, the torque capped at rated electrical power, and at rated speed
