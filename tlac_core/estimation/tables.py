@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from tlac_core.turbine.steady import CoefficientTables
@@ -37,14 +38,24 @@ class InverseTable:
 
 def interp_uniform_2d(table: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.ndarray:
     """Bilinear interpolation at fractional indices (fi, fj), clamped to the table edges."""
+    fi, fj = np.broadcast_arrays(np.asarray(fi, float), np.asarray(fj, float))
+    out = np.empty(fi.shape)
+    _bilinear(table, np.ascontiguousarray(fi).ravel(), np.ascontiguousarray(fj).ravel(), out.reshape(-1))
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _bilinear(table, fi, fj, out):
+    # compiled: called every step of the simulation for every blade (numpy spent ~40 us per
+    # call on the fancy indexing of a few hundred points)
     ni, nj = table.shape
-    fi = np.clip(fi, 0.0, ni - 1.000001)
-    fj = np.clip(fj, 0.0, nj - 1.000001)
-    i, j = fi.astype(np.intp), fj.astype(np.intp)
-    a, b = fi - i, fj - j
-    t00, t01 = table[i, j], table[i, j + 1]
-    t10, t11 = table[i + 1, j], table[i + 1, j + 1]
-    return (1 - a) * ((1 - b) * t00 + b * t01) + a * ((1 - b) * t10 + b * t11)
+    for k in range(fi.size):
+        x = min(max(fi[k], 0.0), ni - 1.000001)
+        y = min(max(fj[k], 0.0), nj - 1.000001)
+        i, j = int(x), int(y)
+        a, b = x - i, y - j
+        out[k] = ((1 - a) * ((1 - b) * table[i, j] + b * table[i, j + 1])
+                  + a * ((1 - b) * table[i + 1, j] + b * table[i + 1, j + 1]))
 
 
 def inverse_table(tables: CoefficientTables, coefficient: np.ndarray, tsr_range=(2.0, 16.0),
