@@ -105,10 +105,25 @@ def run_cases(
     cache_dir: str | os.PathLike | None = None,
     batch_size: int = DEFAULT_BATCH,
     progress: CaseProgress | None = None,
+    time_limit: float | None = None,
 ) -> RunSummary:
     """Make sure every case of ``cases`` run with ``setup`` is in ``store``; compute the
-    missing ones in batches on ``executor`` (default: in this process)."""
+    missing ones in batches on ``executor`` (default: in this process).
+
+    Finished batches are stored as they complete, so an interrupted run (a killed worker:
+    ``BrokenProcessPool``; ``time_limit`` [s] exceeded: ``TimeoutError``; a progress callback
+    that raises) keeps them and a rerun computes only the rest.
+    """
     started = time.perf_counter()
+
+    def remaining() -> float | None:
+        if time_limit is None:
+            return None
+        left = time_limit - (time.perf_counter() - started)
+        if left <= 0:
+            raise TimeoutError(f"the run exceeded its time limit of {time_limit:g} s")
+        return left
+
     cases = list(cases)
     if not cases:
         raise ConfigError("cases", 0, "at least one case")
@@ -139,13 +154,19 @@ def run_cases(
     for n_b, b in enumerate(batches):
         if futures is None:
             def step_progress(k, n, done=done, size=len(b)):
+                remaining()
                 if progress is not None:
                     progress(done + size * k / n, total)
             res = run_batch(setup, [cases[i] for i in b], cache, step_progress)
             per_case = [{"time": res.time, **{k: v[j] for k, v in res.channels.items()}} for j in range(len(b))]
             units = {k: list(v) for k, v in res.units.items()}
         else:
-            per_case, units, _ = futures[n_b].result()
+            try:
+                per_case, units, _ = futures[n_b].result(timeout=remaining())
+            except BaseException:
+                for f in futures[n_b:]:
+                    f.cancel()
+                raise
         for j, i in enumerate(b):
             meta, summary = _meta(setup, cases[i], units)
             store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=setup.key_spec(cases[i]))
