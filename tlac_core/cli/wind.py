@@ -28,10 +28,14 @@ from tlac_core.wind import (
 )
 from tlac_core.wind.boxes import load_cached
 
-# --- DTU 10 MW placeholders: replaced by the packaged turbine definition later ----------------
-HUB_HEIGHT_M = 119.0  #: hub height [m]
-ROTOR_DIAMETER_M = 178.3  #: rotor diameter [m]
-# -----------------------------------------------------------------------------------------------
+
+
+def _rotor() -> tuple[float, float]:
+    """Hub height and rotor diameter [m] of the packaged turbine definition."""
+    from tlac_core.turbine.definition import load_turbine
+
+    t = load_turbine()
+    return t.rotor.hub_height, t.rotor_diameter
 
 #: Sample interval of the hub and rotor-average time series [s].
 SAMPLE_DT_S = 0.1
@@ -114,27 +118,28 @@ def _box(args) -> BoxConfig:
 
 def wind_report(case: Case, box: BoxConfig, cache_dir) -> dict:
     """The figures ``tlac wind`` prints, as a dict (SI units; the keys carry them)."""
+    hub_height, diameter = _rotor()
     try:
-        box.check_covers(case.wind_speed, case.duration, ROTOR_DIAMETER_M)
+        box.check_covers(case.wind_speed, case.duration, diameter)
     except ConfigError as err:
         allowed = err.allowed.replace("box.nx", "--nx")
         raise ConfigError(_FLAGS.get(err.field, err.field), err.value, allowed) from None
     cache_dir = resolve_cache_dir(cache_dir)
-    path = box_path(box, case.seed, HUB_HEIGHT_M, cache_dir)
+    path = box_path(box, case.seed, hub_height, cache_dir)
     was_cached = load_cached(path, box) is not None  # (a damaged file is dropped and regenerated)
     t0 = time.perf_counter()
-    unit = unit_box(box, case.seed, HUB_HEIGHT_M, cache_dir)
+    unit = unit_box(box, case.seed, hub_height, cache_dir)
     generation_s = time.perf_counter() - t0
     sigma_1 = case_sigma(case)
     field = WindField(unit[None], box, np.array([0]), [case.wind_speed], [sigma_1], [case.direction],
-                      HUB_HEIGHT_M, SiteConfig().shear_exponent)
+                      hub_height, SiteConfig().shear_exponent)
     # hub time series: under Taylor's hypothesis the hub at time t sees what the point U t
     # upwind (along the wind) sees at t = 0, so one vectorised call gives the whole series
     times = np.arange(0.0, case.duration + 1e-9, SAMPLE_DT_S)
     back = -case.wind_speed * times
     x, y = back * math.cos(case.direction), back * math.sin(case.direction)
     u, v, w = field.sample(0.0, x[None], y[None], np.zeros((1, times.size)))
-    stats = summarize(rotor_average(field, times[times >= case.transient], ROTOR_DIAMETER_M / 2.0))
+    stats = summarize(rotor_average(field, times[times >= case.transient], diameter / 2.0))
     return {
         "model": case.model,
         "turbulence_class": case.turbulence_class,
@@ -144,15 +149,15 @@ def wind_report(case: Case, box: BoxConfig, cache_dir) -> dict:
         "direction_deg": math.degrees(case.direction),
         "duration_s": case.duration,
         "transient_s": case.transient,
-        "hub_height_m": HUB_HEIGHT_M,
-        "rotor_diameter_m": ROTOR_DIAMETER_M,
+        "hub_height_m": hub_height,
+        "rotor_diameter_m": diameter,
         "sigma_1_mps": sigma_1,
         "sigma_u_mps": float(u.std()),
         "sigma_v_mps": float(v.std()),
         "sigma_w_mps": float(w.std()),
         "box_shape": [box.nx, box.ny, box.nz],
         "box_spacing_m": [box.dx, box.dy, box.dz],
-        "length_scale_m": length_scale_for(box, HUB_HEIGHT_M),
+        "length_scale_m": length_scale_for(box, hub_height),
         "gamma": box.gamma,
         "generation_s": generation_s,
         "from_cache": was_cached,
@@ -172,7 +177,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     src = "read from cache" if r["from_cache"] else "generated"
     print(f"{case.label}  class {case.turbulence_class}, turbine class {case.turbine_class}, "
-          f"DLC {case.dlc}, hub {HUB_HEIGHT_M:g} m, D {ROTOR_DIAMETER_M:g} m")
+          f"DLC {case.dlc}, hub {r['hub_height_m']:g} m, D {r['rotor_diameter_m']:g} m")
     print(f"box            {box.nx} x {box.ny} x {box.nz} points, "
           f"spacing {box.dx:g} x {box.dy:g} x {box.dz:g} m, L {r['length_scale_m']:g} m, Gamma {box.gamma:g}")
     print(f"               {src} in {r['generation_s']:.2f} s ({r['cache_file']})")
