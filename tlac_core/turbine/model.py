@@ -22,7 +22,7 @@ import numpy as np
 
 from tlac_core.turbine import aero
 from tlac_core.turbine.definition import TurbineDefinition
-from tlac_core.turbine.sensors import CHANNELS
+from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS
 from tlac_core.turbine.structure import GRAVITY, structure_constants
 
 __all__ = ["StateLayout", "Frames", "TurbineModel", "Evaluation"]
@@ -80,6 +80,23 @@ BLADE_SUMS = ("pn", "pt", "pn_root", "pt_root", "pn_r", "pt_r")
 (_CC, _SC, _CT, _ST, _RHO, _TIP, _HUB, _NB, _STEP, _PW, _PZ, _PMAXACC, _PMAXRATE, _PMIN, _PMAX,
  _MF, _SF, _KF, _CF, _KCF, _MT, _KT, _CT_D, _PHIT, _HR, _GRAV_M, _J, _MODE_R, _GRAV, _STEADY, _NPAR) = range(31)
 _GEO_R, _GEO_DR, _GEO_CHORD, _GEO_TWIST, _GEO_MODE = range(5)
+
+
+@aero.jit
+def _positions_kernel(x, geo, par, out):
+    """Element positions of :meth:`TurbineModel.element_positions` (same frames as the kernel)."""
+    cc, sc_, ct, st = par[_CC], par[_SC], par[_CT], par[_ST]
+    for c in range(x.shape[0]):
+        for b in range(3):
+            psi = x[c, 0] + 2.0 * math.pi * b / 3.0
+            cp, sp = math.cos(psi), math.sin(psi)
+            bx, by, bz = cc * cp * st - sc_ * ct, -cc * sp, cc * cp * ct + sc_ * st
+            nx = cc * ct + sc_ * cp * st
+            for e in range(geo.shape[1]):
+                r = geo[_GEO_R, e]
+                out[0, c, b, e] = bx * r + x[c, 2] + geo[_GEO_MODE, e] * x[c, 4 + b] * nx
+                out[1, c, b, e] = by * r
+                out[2, c, b, e] = bz * r
 
 
 @aero.jit
@@ -216,6 +233,80 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         case_out[c, 4] = tilt
 
 
+@aero.jit
+def _channels_kernel(x, sums, acc_f, cases, lp, out):
+    """Load channels of :meth:`TurbineModel.channels`, rows in ``channel_names`` order.
+
+    ``cases`` columns: tower-top acceleration, rotor acceleration, aerodynamic torque, rotor
+    force along x, aerodynamic tilt moment, generator torque (low-speed shaft), pitch demand.
+    """
+    cc, sn, ct, st, g, rh = lp[0], lp[1], lp[2], lp[3], lp[4], lp[5]
+    s_static, i_root, s_mode, s_mode_r = lp[6], lp[7], lp[8], lp[9]
+    m_blade, s_flap, s_first, m_rotor, d_bearing = lp[10], lp[11], lp[12], lp[13], lp[14]
+    h_hub, m_grav, i_base, m_rna, gear, eta = lp[15], lp[16], lp[17], lp[18], lp[19], lp[20]
+    for c in range(x.shape[0]):
+        omega, q_t = x[c, 1], x[c, 2]
+        acc_t, om_dot = cases[c, 0], cases[c, 1]
+        om2 = omega * omega
+        m_hub = np.zeros(3)
+        force = np.zeros(3)
+        flap_x = 0.0
+        thrust = 0.0
+        for b in range(3):
+            psi = x[c, 0] + 2.0 * math.pi * b / 3.0
+            cp, sp = math.cos(psi), math.sin(psi)
+            er = (cp * st, -sp, cp * ct)
+            eb = (cc * er[0] - sn * ct, cc * er[1], cc * er[2] + sn * st)
+            en = (cc * ct + sn * er[0], sn * er[1], -cc * st + sn * er[2])
+            et = (-sp * st, -cp, -sp * ct)
+            g_n = g * (cc * st - sn * cp * ct)  # gravity per unit mass along the flap direction
+            g_t = g * sp * ct  # ... along the direction of motion
+            a_f = acc_f[c, b]
+            # blade root: aero + gravity + cone centrifugal - flap/tower inertia - centrifugal relief
+            moop = (sums[c, b, 2] + s_static * g_n + om2 * cc * sn * i_root - s_mode * a_f
+                    - s_static * en[0] * acc_t - om2 * s_mode_r * x[c, 4 + b])
+            mip = sums[c, b, 3] + s_static * g_t - i_root * om_dot
+            out[16 + b, c] = moop
+            out[19 + b, c] = mip
+            out[22 + b, c] = x[c, 4 + b]
+            # about the rotor centre (root moment + hub radius x shear), ground axes
+            m_n = moop + rh * (sums[c, b, 0] + m_blade * g_n - s_flap * a_f)
+            m_t = mip + rh * (sums[c, b, 1] + m_blade * g_t - s_first * om_dot)
+            for k in range(3):
+                i, j = (k + 1) % 3, (k + 2) % 3
+                m_hub[k] += m_n * (eb[i] * en[j] - eb[j] * en[i]) + m_t * (eb[i] * et[j] - eb[j] * et[i])
+            shear_n = sums[c, b, 0] - s_flap * a_f
+            shear_t = sums[c, b, 1] - s_first * om_dot
+            for k in range(3):
+                force[k] += shear_n * en[k] + shear_t * et[k]
+            flap_x += en[0] * a_f
+            thrust += sums[c, b, 0]
+        force[2] -= m_rotor * g
+        arm = (-d_bearing * ct, 0.0, d_bearing * st)  # main bearing -> rotor centre
+        m_mb0 = m_hub[0] + arm[1] * force[2] - arm[2] * force[1]
+        tilt = m_hub[1] + arm[2] * force[0] - arm[0] * force[2]
+        m_mb2 = m_hub[2] + arm[0] * force[1] - arm[1] * force[0]
+        yaw = st * m_mb0 + ct * m_mb2  # about the shaft-frame z axis (sin tilt, 0, cos tilt)
+        q_gen = cases[c, 5]
+        out[0, c] = x[c, 0] % (2.0 * math.pi)
+        out[1, c] = omega
+        out[2, c] = omega * gear
+        out[3, c] = x[c, 10]
+        out[4, c] = cases[c, 6]
+        out[5, c] = q_gen / gear
+        out[6, c] = cases[c, 2] * omega
+        out[7, c] = eta * q_gen * omega
+        out[8, c] = cases[c, 2]
+        out[9, c] = cc * thrust
+        out[10, c] = q_t
+        out[11, c] = x[c, 3]
+        out[12, c] = (cases[c, 3] * h_hub + cases[c, 4] + m_grav - i_base * acc_t - h_hub * s_flap * flap_x
+                      + m_rna * g * q_t)
+        out[13, c] = tilt
+        out[14, c] = yaw
+        out[15, c] = math.hypot(tilt, yaw)
+
+
 class TurbineModel:
     """Batched reduced-order aero-elastic model of one turbine definition.
 
@@ -246,6 +337,14 @@ class TurbineModel:
         self._par = par
         self._steady_par = par.copy()
         self._steady_par[_STEADY] = 1.0
+        rot, t = turbine.rotor, turbine
+        self._load_par = np.array([
+            self.cos_cone, self.sin_cone, self.cos_tilt, self.sin_tilt, GRAVITY, el.hub_radius,
+            sc.blade_static_moment, sc.blade_root_inertia, sc.blade_mode_moment, sc.blade_mode_radius_moment,
+            sc.blade_mass, sc.flap_coupling, sc.blade_first_moment, rot.rotor_mass, rot.main_bearing_distance,
+            rot.hub_height, sc.rna_gravity_moment, sc.tower_base_inertia, sc.rna_mass,
+            t.drivetrain.gearbox_ratio, t.generator.efficiency])
+        self.channel_names = list(CHANNELS) + [f"{b}_{i + 1}" for b in BLADE_CHANNELS for i in range(3)]
         self._no_elem = np.empty((0, 0, 0, 0))
 
     @property
@@ -265,12 +364,12 @@ class TurbineModel:
         e_t = (-s * st, -c, -s * ct)
         return Frames(c[..., 0], s[..., 0], e_b, e_n, e_t)
 
-    def element_positions(self, x: np.ndarray, frames: Frames | None = None) -> tuple[np.ndarray, ...]:
-        """Element positions (x, y, z), each (n, 3, n_el), relative to the rotor centre [m]."""
-        f = frames or self.frames(x[:, StateLayout.AZIMUTH])
-        r = self.el.r
-        dx = x[:, StateLayout.TOWER_Q, None, None] + self.el.mode * x[:, StateLayout.FLAP_Q, None] * f.e_n[0]
-        return (f.e_b[0] * r + dx, f.e_b[1] * r, f.e_b[2] * r)
+    def element_positions(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Element positions (x, y, z), each (n, 3, n_el), relative to the rotor centre [m]: r e_b,
+        moved downwind by the tower-top and flap displacements (the wind samples there)."""
+        out = np.empty((3, x.shape[0], 3, self.n_elements))
+        _positions_kernel(np.ascontiguousarray(x), self._geo, self._par, out)
+        return out[0], out[1], out[2]
 
     # -- dynamics ---------------------------------------------------------------------------
     def derivatives(
@@ -316,78 +415,11 @@ class TurbineModel:
         height, the rotor's aerodynamic tilt moment, the rotor and nacelle weights, the modal
         inertia of tower and blades, and the P-delta moment of the tower-top mass.
         """
-        L, el, sc, t = self.layout, self.el, self.sc, self.turbine
-        f, bs = self.frames(ev.azimuth), ev.blade_sums
-        cc, sn, ct, st = self.cos_cone, self.sin_cone, self.cos_tilt, self.sin_tilt
-        omega, q_t, q_f = x[:, L.OMEGA], x[:, L.TOWER_Q], x[:, L.FLAP_Q]
-        om2 = (omega * omega)[:, None]
-        nx = f.e_n[0][..., 0]
-        g_n = GRAVITY * (cc * st - sn * f.cos_psi * ct)  # gravity per unit mass along the flap direction
-        g_t = GRAVITY * f.sin_psi * ct  # ... along the direction of motion
-        acc_f, acc_t, om_dot = ev.acc_flap, ev.acc_tower[:, None], ev.omega_dot[:, None]
-
-        aero_n, aero_t = bs[..., 0], bs[..., 1]  # root shear forces (n, 3) [N]
-        moop = (
-            bs[..., 2] + sc.blade_static_moment * g_n
-            + om2 * cc * sn * sc.blade_root_inertia - sc.blade_mode_moment * acc_f
-            - sc.blade_static_moment * nx * acc_t - om2 * sc.blade_mode_radius_moment * q_f
-        )
-        mip = bs[..., 3] + sc.blade_static_moment * g_t - sc.blade_root_inertia * om_dot
-
-        # moments about the rotor centre (root moment + hub radius x shear), in ground axes
-        rh = el.hub_radius
-        m_n = moop + rh * (aero_n + sc.blade_mass * g_n - sc.flap_coupling * acc_f)
-        m_t = mip + rh * (aero_t + sc.blade_mass * g_t - sc.blade_first_moment * om_dot)
-        eb, en, et = f.e_b, f.e_n, f.e_t
-
-        def cross(a, b, i, j):
-            return a[i][..., 0] * b[j][..., 0] - a[j][..., 0] * b[i][..., 0]
-
-        m_hub = [np.sum(m_n * cross(eb, en, i, j) + m_t * cross(eb, et, i, j), axis=-1)
-                 for i, j in ((1, 2), (2, 0), (0, 1))]
-        # in-plane rotor force (aerodynamic + inertia) and the rotor weight; only y, z matter below
-        shear_n = aero_n - sc.flap_coupling * acc_f
-        shear_t = aero_t - sc.blade_first_moment * om_dot
-        force = [np.sum(shear_n * en[k][..., 0] + shear_t * et[k][..., 0], axis=-1) for k in range(3)]
-        force[2] = force[2] - t.rotor.rotor_mass * GRAVITY
-        arm = [-t.rotor.main_bearing_distance * e for e in (ct, 0.0, -st)]  # bearing -> rotor centre
-        m_mb = [m_hub[0] + arm[1] * force[2] - arm[2] * force[1],
-                m_hub[1] + arm[2] * force[0] - arm[0] * force[2],
-                m_hub[2] + arm[0] * force[1] - arm[1] * force[0]]
-        tilt = m_mb[1]
-        yaw = st * m_mb[0] + ct * m_mb[2]  # about the shaft-frame z axis (sin tilt, 0, cos tilt)
-
-        h_hub = t.rotor.hub_height
-        tower_base = (
-            ev.rotor_force_x * h_hub + ev.aero_tilt + sc.rna_gravity_moment
-            - sc.tower_base_inertia * ev.acc_tower - h_hub * sc.flap_coupling * np.sum(nx * acc_f, axis=-1)
-            + sc.rna_mass * GRAVITY * q_t
-        )
-        n_gear = t.drivetrain.gearbox_ratio
-        out = {
-            "azimuth": np.mod(x[:, L.AZIMUTH], 2 * np.pi),
-            "rotor_speed": omega,
-            "generator_speed": omega * n_gear,
-            "pitch": x[:, L.PITCH],
-            "pitch_reference": pitch_ref,
-            "generator_torque": generator_torque / n_gear,
-            "power_aero": ev.aero_torque * omega,
-            "power_electrical": t.generator.efficiency * generator_torque * omega,
-            "aero_torque": ev.aero_torque,
-            "thrust": cc * np.sum(aero_n, axis=-1),
-            "tower_top_displacement": q_t,
-            "tower_top_velocity": x[:, L.TOWER_V],
-            "tower_base_fa": tower_base,
-            "shaft_tilt": tilt,
-            "shaft_yaw": yaw,
-            "shaft_resultant": np.hypot(tilt, yaw),
-        }
-        assert out.keys() == CHANNELS.keys()
-        for i in range(3):
-            out[f"blade_root_moop_{i + 1}"] = moop[:, i]
-            out[f"blade_root_mip_{i + 1}"] = mip[:, i]
-            out[f"flap_deflection_{i + 1}"] = q_f[:, i]
-        return out
+        out = np.empty((len(self.channel_names), x.shape[0]))
+        cases = np.stack([ev.acc_tower, ev.omega_dot, ev.aero_torque, ev.rotor_force_x, ev.aero_tilt,
+                          np.asarray(generator_torque, float), np.asarray(pitch_ref, float)], axis=1)
+        _channels_kernel(np.ascontiguousarray(x), ev.blade_sums, ev.acc_flap, cases, self._load_par, out)
+        return dict(zip(self.channel_names, out, strict=True))
 
     def pitch_acceleration(self, x: np.ndarray, pitch_ref: np.ndarray) -> np.ndarray:
         """Pitch acceleration [rad/s^2] (n,) of the servo at states ``x`` for demand ``pitch_ref``

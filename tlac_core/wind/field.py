@@ -152,12 +152,18 @@ class WindField:
         Trilinear in the box (periodic along the wind, clamped at the lateral edges), turbulence
         sigma_u * box, plus the mean profile U (z_abs / z_hub)^alpha along the wind."""
         x, y, z = np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(z, dtype=float)
-        shape = np.broadcast_shapes(x.shape, y.shape, z.shape)
+        shape = x.shape
         n = self.n_cases
+        if not (y.shape == shape == z.shape and x.flags.c_contiguous and y.flags.c_contiguous
+                and z.flags.c_contiguous):  # the hot loop passes ready arrays; others get copied
+            shape = np.broadcast_shapes(x.shape, y.shape, z.shape)
+            x, y, z = (np.ascontiguousarray(np.broadcast_to(a, shape)) for a in (x, y, z))
         if not shape or shape[0] != n:
             raise ValueError(f"points must have a leading case axis of length {n}, got shape {shape}")
-        x, y, z = (np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(n, -1) for a in (x, y, z))
-        t = np.broadcast_to(np.asarray(t, dtype=float), (n,))
+        x, y, z = x.reshape(n, -1), y.reshape(n, -1), z.reshape(n, -1)
+        t = np.asarray(t, dtype=float)
+        if t.shape != (n,):
+            t = np.ascontiguousarray(np.broadcast_to(t, (n,)))
         out = np.empty((3, n, x.shape[1]))
         b = self.box
         _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
