@@ -89,7 +89,7 @@ def main() -> dict:
     for k in range(200):  # warm up caches and the work buffers
         field.sample(k * dt, *pts[k % 64])
     best = []
-    for rep in range(5):
+    for _rep in range(5):
         calls = 2000
         t0 = time.perf_counter()
         for k in range(calls):

@@ -29,6 +29,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    from tlac_core.config import BoxConfig
     from tlac_core.estimation.calibration import (
         CALIBRATED,
         default_calibration_path,
@@ -38,8 +39,6 @@ def run(args) -> int:
     from tlac_core.simulation.cases import CaseSet
     from tlac_core.simulation.runner import run_cases
     from tlac_core.simulation.setup import default_setup
-
-    from tlac_core.config import BoxConfig
 
     setup = default_setup()
     case_set = CaseSet(**CALIBRATION_SET)
@@ -72,7 +71,7 @@ def run(args) -> int:
     else:
         print(f"wrote {path}")
         for i, u in enumerate(config.wind_speeds):
-            print(f"  {u:5.1f} m/s: U_eff {config.offset_u_eff[i]:+.3f} m/s, delta_v {config.offset_delta_v[i]:+.5f} 1/s,"
-                  f" delta_h {config.offset_delta_h[i]:+.5f} 1/s")
+            print(f"  {u:5.1f} m/s: U_eff {config.offset_u_eff[i]:+.3f} m/s, "
+                  f"delta_v {config.offset_delta_v[i]:+.5f} 1/s, delta_h {config.offset_delta_h[i]:+.5f} 1/s")
     return 0
 

@@ -29,7 +29,6 @@ from tlac_core.wind import (
 from tlac_core.wind.boxes import load_cached
 
 
-
 def _rotor() -> tuple[float, float]:
     """Hub height and rotor diameter [m] of the packaged turbine definition."""
     from tlac_core.turbine.definition import load_turbine

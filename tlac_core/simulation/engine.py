@@ -29,7 +29,7 @@ import numpy as np
 from tlac_core.config import SimulationConfig
 from tlac_core.control.stage import Signals, Stage
 from tlac_core.simulation.result import ACTUAL_WIND_CHANNELS, SimulationResult
-from tlac_core.turbine.model import StateLayout, TurbineModel
+from tlac_core.turbine.model import TurbineModel
 from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS, Channel
 from tlac_core.wind.field import WindField
 from tlac_core.wind.rotor_average import rotor_average
@@ -121,6 +121,7 @@ def simulate(
     recorded = plant + [k for k in stage_outputs if k not in plant]
     rec = Recorder(recorded, n, n_out, sim.decimation)
 
+    inflow_end = None  # the stage-4 sample of the previous step
     for k in range(n_steps):
         t = k * dt
         if k:

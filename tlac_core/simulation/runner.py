@@ -153,7 +153,7 @@ def run_cases(
     done = done_before
     for n_b, b in enumerate(batches):
         if futures is None:
-            def step_progress(k, n, done=done, size=len(b)):
+            def step_progress(k, n, done=done, size=len(b)):  # noqa: B008 - bound per batch
                 remaining()
                 if progress is not None:
                     progress(done + size * k / n, total)

@@ -23,8 +23,8 @@ def _runs(shears, speeds, models, duration=200.0, dt=0.1, power=8e6):
         "power_electrical": np.full((n, t.size), power),
     }
     rows = [{"model": m, "dlc": "1.2" if m == "NTM" else "1.3", "wind_speed": u, "seed": i, "direction_deg": 0.0,
-             "turbulence_class": "A", "transient": 50.0, "label": f"c{i}"} for i, (u, m) in enumerate(zip(speeds,
-                                                                                                       models))]
+             "turbulence_class": "A", "transient": 50.0, "label": f"c{i}"}
+            for i, (u, m) in enumerate(zip(speeds, models, strict=True))]
     return RunData(t, ch, pd.DataFrame(rows), {})
 
 

@@ -3,7 +3,6 @@
 Slow-ish (a few seconds): 120-200 s of simulated time for a handful of cases at 20 Hz.
 """
 
-import math
 
 import numpy as np
 import pytest

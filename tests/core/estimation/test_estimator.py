@@ -18,7 +18,8 @@ from tlac_core.turbine.steady import coefficient_tables
 @pytest.fixture(scope="module")
 def tables(model, tmp_path_factory):
     cache = tmp_path_factory.mktemp("tables")
-    return estimator_tables(model, schedule_for(load_controller(), 0.94), cache), coefficient_tables(model, cache_dir=cache)
+    est = estimator_tables(model, schedule_for(load_controller(), 0.94), cache)
+    return est, coefficient_tables(model, cache_dir=cache)
 
 
 def test_synthetic_round_trip(tables, model):

@@ -5,8 +5,8 @@ for the ETM run takes ~5 s; the executor comparison uses a short 2,048-point box
 """
 
 import math
-from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest

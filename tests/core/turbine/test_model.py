@@ -37,7 +37,8 @@ def test_free_decay_tower_and_flap_frequencies_and_damping(still_air_model, turb
     ev = m.derivatives(x, x[:, L.PITCH], np.zeros(2), still)
     nx = m.frames(ev.azimuth).e_n[0][..., 0]
     x[:, L.FLAP_Q] = (sc.flap_mass * ev.acc_flap + sc.flap_coupling * nx * ev.acc_tower[:, None]) / sc.flap_stiffness
-    x[:, L.TOWER_Q] = (sc.tower_mass * ev.acc_tower + sc.flap_coupling * np.sum(nx * ev.acc_flap, 1)) / sc.tower_stiffness
+    r_t = sc.tower_mass * ev.acc_tower + sc.flap_coupling * np.sum(nx * ev.acc_flap, 1)
+    x[:, L.TOWER_Q] = r_t / sc.tower_stiffness
     static = x.copy()
     x[0, L.TOWER_Q] += 0.2  # tower released from 0.2 m
     x[1, L.FLAP_Q] += [0.5, -0.25, -0.25]  # an asymmetric blade pattern: (almost) no force on the tower

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from wind_helpers import L_IEC, STAT_BOX, STAT_SEEDS
 from scipy.integrate import solve_ivp
+from wind_helpers import L_IEC, STAT_BOX, STAT_SEEDS
 
 from tlac_core.config import BoxConfig
 from tlac_core.wind import mann

@@ -50,7 +50,10 @@ def test_rotor_average_recovers_an_imposed_linear_box():
     fit = rotor_average(f, times, R)
     for c, (speed, sig) in enumerate([(10.0, 2.0), (5.0, 0.5)]):
         xb = speed * times / BOX.dx
-        interp = (lambda a: np.interp(xb, ix, a.astype(np.float32).astype(float), period=BOX.nx))
+
+        def interp(a, xb=xb):
+            return np.interp(xb, ix, a.astype(np.float32).astype(float), period=BOX.nx)
+
         assert np.allclose(fit.u_eff[c], speed + sig * interp(g), atol=1e-5)
         assert np.allclose(fit.delta_h[c], sig * interp(h), atol=1e-6)
         assert np.allclose(fit.delta_v[c], sig * interp(p), atol=1e-6)
