@@ -38,16 +38,27 @@ CUTOFF = 0.08  # [Hz]
 PARAMS = TlacParams(t_bs=30.0, t_bl=120.0, quantile=0.8)
 
 UNITS = {
-    "u_eff": ("m/s", "actual rotor average"), "est_u_eff": ("m/s", "estimate"),
-    "delta_v": ("1/s", "vertical shear"), "delta_h": ("1/s", "horizontal shear"),
-    "est_delta_v": ("1/s", "estimate"), "est_delta_h": ("1/s", "estimate"),
-    "tower_base_fa": ("N m", "tower base"), "shaft_resultant": ("N m", "shaft"),
-    "blade_root_moop_1": ("N m", "blade 1"), "blade_root_moop_2": ("N m", "blade 2"),
-    "blade_root_moop_3": ("N m", "blade 3"), "generator_torque": ("N m", "HSS torque"),
-    "rotor_speed": ("rad/s", "rotor speed"), "pitch": ("rad", "pitch"),
-    "power_electrical": ("W", "power"), "power_setpoint": ("-", "set-point"), "tlac_active": ("-", "flag"),
-    "tlac_delta_mean": ("1/s", "mean"), "tlac_delta_std": ("1/s", "std"),
-    "tlac_threshold_mean": ("1/s", "threshold"), "tlac_threshold_std": ("1/s", "threshold"),
+    "u_eff": ("m/s", "actual rotor average"),
+    "est_u_eff": ("m/s", "estimate"),
+    "delta_v": ("1/s", "vertical shear"),
+    "delta_h": ("1/s", "horizontal shear"),
+    "est_delta_v": ("1/s", "estimate"),
+    "est_delta_h": ("1/s", "estimate"),
+    "tower_base_fa": ("N m", "tower base"),
+    "shaft_resultant": ("N m", "shaft"),
+    "blade_root_moop_1": ("N m", "blade 1"),
+    "blade_root_moop_2": ("N m", "blade 2"),
+    "blade_root_moop_3": ("N m", "blade 3"),
+    "generator_torque": ("N m", "HSS torque"),
+    "rotor_speed": ("rad/s", "rotor speed"),
+    "pitch": ("rad", "pitch"),
+    "power_electrical": ("W", "power"),
+    "power_setpoint": ("-", "set-point"),
+    "tlac_active": ("-", "flag"),
+    "tlac_delta_mean": ("1/s", "mean"),
+    "tlac_delta_std": ("1/s", "std"),
+    "tlac_threshold_mean": ("1/s", "threshold"),
+    "tlac_threshold_std": ("1/s", "threshold"),
 }
 
 
@@ -58,8 +69,19 @@ def _red(rng: np.random.Generator, n_cases: int, phi: float = 0.995) -> np.ndarr
 
 
 def cases_frame() -> pd.DataFrame:
-    rows = [dict(model=m, dlc="1.2" if m == "NTM" else "1.3", wind_speed=v, seed=s, direction_deg=0.0,
-                 turbulence_class="A", transient=100.0, label=f"{m} {v:g} m/s s{s}") for m, v, s in SPECS]
+    rows = [
+        dict(
+            model=m,
+            dlc="1.2" if m == "NTM" else "1.3",
+            wind_speed=v,
+            seed=s,
+            direction_deg=0.0,
+            turbulence_class="A",
+            transient=100.0,
+            label=f"{m} {v:g} m/s s{s}",
+        )
+        for m, v, s in SPECS
+    ]
     return pd.DataFrame(rows, columns=list(CASE_COLUMNS))
 
 
@@ -75,18 +97,26 @@ def baseline_runs() -> RunData:
     dv = np.where(etm, 0.035, 0.02) + np.where(etm, 0.012, 0.006) * _red(rng, n, 0.99)
     dh = np.where(etm, 0.010, 0.005) * _red(rng, n, 0.99)
     ch = {
-        "u_eff": u, "est_u_eff": u + 0.01 * rng.standard_normal(u.shape),
-        "delta_v": dv, "delta_h": dh,
+        "u_eff": u,
+        "est_u_eff": u + 0.01 * rng.standard_normal(u.shape),
+        "delta_v": dv,
+        "delta_h": dh,
         "est_delta_v": dv + 0.01 * rng.standard_normal(u.shape),
         "est_delta_h": dh + 0.006 * rng.standard_normal(u.shape),
         "tower_base_fa": 5.0e7 + 4.0e6 * (u - v) + 1.0e6 * rng.standard_normal(u.shape),
         "shaft_resultant": 3.0e6 + 2.0e7 * np.abs(dv) + 3.0e5 * rng.standard_normal(u.shape),
-        "generator_torque": 2.0e5 + 2.0e3 * (u - v), "rotor_speed": 0.94 + 0.01 * (u - v),
-        "pitch": 0.06 + 0.01 * (u - v), "power_electrical": 9.8e6 + 5.0e4 * (u - v),
+        "generator_torque": 2.0e5 + 2.0e3 * (u - v),
+        "rotor_speed": 0.94 + 0.01 * (u - v),
+        "pitch": 0.06 + 0.01 * (u - v),
+        "power_electrical": 9.8e6 + 5.0e4 * (u - v),
     }
     for i in range(3):
-        ch[f"blade_root_moop_{i + 1}"] = (1.2e7 + 8.0e5 * (u - v) + 1.5e8 * dv * np.cos(0.9 * TIME + 2.1 * i)
-                                          + 2.0e5 * rng.standard_normal(u.shape))
+        ch[f"blade_root_moop_{i + 1}"] = (
+            1.2e7
+            + 8.0e5 * (u - v)
+            + 1.5e8 * dv * np.cos(0.9 * TIME + 2.1 * i)
+            + 2.0e5 * rng.standard_normal(u.shape)
+        )
     return RunData(TIME, ch, cases, {k: UNITS[k] for k in ch})
 
 
@@ -114,14 +144,30 @@ def tlac_runs() -> RunData:
 
 def tradeoff_rows() -> list[dict]:
     rows = []
-    for i, (q, p_lim, cost, benefit) in enumerate([(0.7, 0.8, 0.40, 9.0), (0.8, 0.8, 0.20, 7.0),
-                                                   (0.9, 0.8, 0.10, 3.0), (0.8, 0.9, 0.30, 5.0),
-                                                   (0.95, 0.9, 0.05, 1.0)]):
+    for i, (q, p_lim, cost, benefit) in enumerate(
+        [
+            (0.7, 0.8, 0.40, 9.0),
+            (0.8, 0.8, 0.20, 7.0),
+            (0.9, 0.8, 0.10, 3.0),
+            (0.8, 0.9, 0.30, 5.0),
+            (0.95, 0.9, 0.05, 1.0),
+        ]
+    ):
         params = to_dict(PARAMS.replace(quantile=q, p_lim=p_lim))
-        rows.append({**params, "setup": f"{i:02d}" + "ab3f9c1d2e", "cutoff_hz": CUTOFF,
-                     "tower_fa_p0.01_pct": -benefit, "tower_fa_reduction_pct": benefit,
-                     "energy_loss_ntm_pct": cost, "energy_loss_etm_pct": 4 * cost, "energy_loss_aep_pct": cost,
-                     "derated_ntm": cost / 10, "derated_etm": cost / 2})
+        rows.append(
+            {
+                **params,
+                "setup": f"{i:02d}" + "ab3f9c1d2e",
+                "cutoff_hz": CUTOFF,
+                "tower_fa_p0.01_pct": -benefit,
+                "tower_fa_reduction_pct": benefit,
+                "energy_loss_ntm_pct": cost,
+                "energy_loss_etm_pct": 4 * cost,
+                "energy_loss_aep_pct": cost,
+                "derated_ntm": cost / 10,
+                "derated_etm": cost / 2,
+            }
+        )
     return rows
 
 
@@ -135,14 +181,20 @@ def results() -> SimpleNamespace:
     thr = compute_thresholds(base, PARAMS, CUTOFF)
     thr_high = compute_thresholds(base, PARAMS.replace(quantile=0.95), CUTOFF, statistics=thr.statistics)
     return SimpleNamespace(
-        baseline=base, tlac=tlac, segments=segments,
-        coherence=estimation_coherence(base), errors=estimation_errors(base),
+        baseline=base,
+        tlac=tlac,
+        segments=segments,
+        coherence=estimation_coherence(base),
+        errors=estimation_errors(base),
         separation=separation(segments, estimated=True),
-        curves_baseline=curves_b, curves_tlac=curves_t,
+        curves_baseline=curves_b,
+        curves_tlac=curves_t,
         compare=compare(curves_b, curves_t, probabilities=(0.1, 0.01)),
-        loss=energy_loss(base, tlac), aep=aep_loss(base, tlac, turbine_class="I"),
+        loss=energy_loss(base, tlac),
+        aep=aep_loss(base, tlac, turbine_class="I"),
         events=derating_events(tlac, base),
-        thresholds=thr, thresholds_high=thr_high,
+        thresholds=thr,
+        thresholds_high=thr_high,
         replay=replay(base, PARAMS, thr.table, CUTOFF, RATED_POWER, statistics=thr.statistics),
         tradeoff=tradeoff_table(tradeoff_rows()),
     )

@@ -1,0 +1,100 @@
+"""Every component id of the dashboard, declared once. Layout and callbacks import them from here.
+
+Plain ids are strings (usable as CSS selectors: ``#run``); the parameter controls and the
+export buttons are pattern-matching ids built by the functions below.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+__all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "param", "param_error", "export", "graph", "caption", "card",
+           "FIGURES", "VIEWS", "EXPORT_FORMATS"]
+
+
+class Ids(StrEnum):
+    # page state (dcc.Store / dcc.Interval / dcc.Download)
+    PARAMS = "params"  #: the last valid parameter set {"values": ..., "digest": ...}, written with the
+    #: preview (so the views, triggered by it, recompute after the preview has answered)
+    JOB_REQUEST = "job-request"  #: {"job": id, "app": uid, "kind": ...} of the job this page started
+    JOB_RESULT = "job-result"  #: what the last job of this page returned
+    BASELINE = "baseline-state"  #: {"ready": bool, "missing": n, "total": n}
+    CANCEL_ACK = "cancel-ack"
+    STORE_VERSION = "store-version"  #: changes when any job of the app finishes (the store grew)
+    JOB_POLL = "job-poll"
+    DOWNLOAD = "download"
+    TOML_DOWNLOAD = "toml-download"
+    # control panel
+    PANEL = "panel"
+    CUTOFF_MODE = "cutoff-mode"
+    RESET = "reset-params"
+    TOML_BUTTON = "download-toml"
+    UPLOAD = "upload-toml"
+    UPLOAD_MESSAGE = "upload-message"
+    PANEL_MESSAGE = "panel-message"
+    # preview strip and jobs
+    KPI = "kpi"
+    CLOSED_LOOP_STATUS = "closed-loop-status"
+    RUN = "run"
+    CANCEL = "cancel"
+    PROGRESS = "progress"
+    PROGRESS_LABEL = "progress-label"
+    RUN_MESSAGE = "run-message"
+    JOB_OUTCOME = "job-outcome"
+    JOB_WATCH = "job-watch"
+    EXPORT_MESSAGE = "export-message"
+    FIRST_USE = "first-use"
+    # views
+    TABS = "tabs"
+    EST_CASE = "estimation-case"
+    CL_CASE = "closed-loop-case"
+    EXC_PROBS = "exceedance-probabilities"
+    HIST_A = "history-a"
+    HIST_B = "history-b"
+    HIST_LOAD = "history-load"
+    HIST_MESSAGE = "history-message"
+
+
+PARAM = "param"
+PARAM_ERROR = "param-error"
+EXPORT = "export"
+EXPORT_FORMATS = ("png", "svg", "html", "csv")
+
+#: view (tab value) -> its figures, in page order
+VIEWS = {
+    "estimation": ("estimation-timeseries", "coherence", "error-histograms"),
+    "separation": ("separation-scatter", "separability"),
+    "closed-loop": ("closed-loop-timeseries", "replay-timeseries"),
+    "exceedance": ("exceedance", "load-change"),
+    "energy": ("energy",),
+    "history": ("tradeoff", "compare-runs"),
+}
+#: every figure of the page, including the replay preview above the tabs
+FIGURES = ("replay-summary",) + tuple(f for figs in VIEWS.values() for f in figs)
+
+
+def param(name: str) -> dict:
+    """The control of TlacParams field ``name``."""
+    return {"type": PARAM, "name": name}
+
+
+def param_error(name: str) -> dict:
+    """The message line under the control of ``name``."""
+    return {"type": PARAM_ERROR, "name": name}
+
+
+def export(figure: str, fmt: str) -> dict:
+    """The export button of ``figure`` in ``fmt`` (one of EXPORT_FORMATS)."""
+    return {"type": EXPORT, "figure": figure, "fmt": fmt}
+
+
+def graph(figure: str) -> str:
+    return f"fig-{figure}"
+
+
+def caption(figure: str) -> str:
+    return f"caption-{figure}"
+
+
+def card(figure: str) -> str:
+    return f"card-{figure}"

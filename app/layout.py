@@ -1,0 +1,71 @@
+"""The page: header, the always-visible control panel, the run bar and replay preview, the tabs,
+and the page-state stores. Built per page load (so a first visit after a first-use build, or a
+second browser, starts from the store's current state)."""
+
+from __future__ import annotations
+
+from dash import dcc, html
+
+from app.ids import Ids
+from app.services import check_params, default_values, params_digest
+from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation
+
+__all__ = ["shell", "TABS"]
+
+#: tab value -> (label, layout builder)
+TABS = {
+    "estimation": ("Estimation", estimation.layout),
+    "separation": ("Separation", separation.layout),
+    "closed-loop": ("Closed loop", closed_loop.layout),
+    "exceedance": ("Exceedance", exceedance.layout),
+    "energy": ("Energy", energy.layout),
+    "history": ("History", history.layout),
+}
+
+
+def _stores(actx, ready: bool, missing: int, total: int) -> list:
+    values = default_values()
+    return [
+        dcc.Store(id=Ids.PARAMS, data={"values": values, "digest": params_digest(check_params(values).params)}),
+        dcc.Store(id=Ids.BASELINE, data={"ready": ready, "missing": missing, "total": total}),
+        dcc.Store(id=Ids.JOB_REQUEST),
+        dcc.Store(id=Ids.JOB_RESULT),
+        dcc.Store(id=Ids.CANCEL_ACK),
+        dcc.Store(id=Ids.STORE_VERSION, data=actx.records.store_version()),
+        dcc.Interval(id=Ids.JOB_POLL, interval=1000),
+        dcc.Download(id=Ids.DOWNLOAD),
+    ]
+
+
+def _header(svc) -> html.Header:
+    ro = " (read-only)" if not svc.writable else ""
+    return html.Header(className="header", children=[
+        html.H1(["tlac", html.Span(" · turbulence-based load alleviation control, DTU 10 MW", className="subtitle")]),
+        html.Div(className="header-meta", children=[
+            html.Span(svc.case_set_description()), html.Span(f"store {svc.store_root}{ro}", className="store-path")]),
+    ])
+
+
+def shell(actx) -> html.Div:
+    svc = actx.svc
+    missing, total = svc.baseline_status()
+    ready = missing == 0
+    tabs = dcc.Tabs(id=Ids.TABS, value="estimation", className="tabs", children=[
+        dcc.Tab(label=label, value=value, children=build(svc), id=f"tab-{value}", className="tab",
+                selected_className="tab-selected")
+        for value, (label, build) in TABS.items()])
+    return html.Div(className="app", children=[
+        *_stores(actx, ready, missing, total),
+        _header(svc),
+        html.Div(className="body", children=[
+            panel.layout(upload_max_bytes=actx.settings.upload_max_bytes),
+            html.Main(className="main", children=[
+                run.layout(),
+                html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(
+                    {"ready": ready, "missing": missing, "total": total})),
+                preview.layout(),
+                html.Div(id=Ids.EXPORT_MESSAGE, className="export-message", role="status"),
+                tabs,
+            ]),
+        ]),
+    ])

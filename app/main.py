@@ -1,0 +1,111 @@
+"""The dashboard application: :func:`create_app` builds a Dash app for one store and case set.
+
+``tlac app`` serves it with the built-in server on 127.0.0.1. For a WSGI server the module
+exposes ``server`` (and ``celery_app`` for Celery workers), built on first access from the
+environment (app.settings): ``gunicorn --bind 127.0.0.1:8050 'app.main:server'``.
+
+Serving settings applied to the Flask server:
+
+- Content-Security-Policy: scripts only from this origin plus the hashes of Dash's own inline
+  scripts (``app.csp_hashes()``; no 'unsafe-inline' or 'unsafe-eval' for scripts); styles from
+  this origin plus 'unsafe-inline' (plotly.js injects <style> elements and Dash components set
+  style attributes); images also from data:/blob: (the modebar's PNG export, downloads);
+  connections, fonts and workers from this origin only; no plugins, no framing, no foreign forms;
+- ``X-Content-Type-Options: nosniff``, ``Referrer-Policy: no-referrer``, ``X-Frame-Options: DENY``;
+- ``MAX_CONTENT_LENGTH`` (1 MiB by default): the largest request body read (callback JSON and
+  the base64 parameter upload); a larger one gets HTTP 413;
+- on a loopback bind, ``TRUSTED_HOSTS`` = loopback names (a DNS-rebinding page cannot talk to it);
+- no debug unless asked, and never on a non-loopback host (app.settings refuses it).
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from pathlib import Path
+
+from dash import Dash
+
+from app import layout
+from app.jobs import JobRecords, jobs_dir, make_manager
+from app.services import Services
+from app.settings import AppSettings, is_loopback
+from app.views import AppContext, register_all, start_warm_up
+
+__all__ = ["create_app", "content_security_policy", "ASSETS"]
+
+log = logging.getLogger("tlac.app")
+
+#: the app's stylesheets (the project's top-level assets/ folder)
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+
+_LOOPBACK_NAMES = ["127.0.0.1", "localhost", "::1", "[::1]"]
+
+
+def content_security_policy(script_hashes) -> str:
+    directives = {
+        "default-src": ["'self'"],
+        "script-src": ["'self'", *script_hashes],
+        "style-src": ["'self'", "'unsafe-inline'"],
+        "img-src": ["'self'", "data:", "blob:"],
+        "font-src": ["'self'", "data:"],
+        "connect-src": ["'self'"],
+        "worker-src": ["'self'", "blob:"],
+        "object-src": ["'none'"],
+        "base-uri": ["'self'"],
+        "form-action": ["'self'"],
+        "frame-ancestors": ["'none'"],
+    }
+    return "; ".join(f"{k} {' '.join(v)}" for k, v in directives.items())
+
+
+def _secure(app: Dash, settings: AppSettings) -> None:
+    server = app.server
+    server.config["MAX_CONTENT_LENGTH"] = int(settings.request_max_bytes)
+    if settings.secret_key:
+        server.secret_key = settings.secret_key
+    if is_loopback(settings.host):
+        server.config["TRUSTED_HOSTS"] = _LOOPBACK_NAMES
+    csp = content_security_policy(app.csp_hashes())
+
+    @server.after_request
+    def _headers(response):
+        response.headers["Content-Security-Policy"] = csp
+        response.headers["X-Content-Type-Options"] = "nosniff"
+        response.headers["Referrer-Policy"] = "no-referrer"
+        response.headers["X-Frame-Options"] = "DENY"
+        return response
+
+
+def create_app(settings: AppSettings | None = None, services: Services | None = None) -> Dash:
+    """The dashboard for ``settings`` (default: from the environment), on ``services`` (default:
+    new ones for the settings' store and case set, warmed up in a thread when ``warm_up``)."""
+    settings = settings or AppSettings.from_env()
+    svc = services or Services(settings.cache_dir, settings.case_set)
+    root = jobs_dir(svc.cache_dir)
+    records = JobRecords(root / "status", max_jobs=settings.max_jobs, timeout_s=settings.job_timeout_s)
+    records.sweep()  # marks jobs of a previous server that died with it, drops old records
+    manager, celery_app = make_manager(settings, root)
+    app = Dash(__name__, title="tlac — TLAC tuning", assets_folder=str(ASSETS), update_title=None,
+               background_callback_manager=manager, serve_locally=True, compress=False)
+    actx = AppContext(svc=svc, records=records, settings=settings, uid=uuid.uuid4().hex)
+    app.layout = lambda: layout.shell(actx)
+    register_all(app, actx)
+    _secure(app, settings)
+    app.tlac_services, app.tlac_jobs, app.tlac_celery, app.tlac_context = svc, records, celery_app, actx
+    if settings.warm_up and services is None:
+        start_warm_up(svc)
+    return app
+
+
+_LAZY: dict = {}
+
+
+def __getattr__(name: str):
+    """``server`` and ``celery_app`` of an app built from the environment on first access."""
+    if name in ("server", "celery_app", "app"):
+        if "app" not in _LAZY:
+            _LAZY["app"] = create_app(AppSettings.from_env())
+        app = _LAZY["app"]
+        return {"server": app.server, "celery_app": app.tlac_celery, "app": app}[name]
+    raise AttributeError(name)

@@ -1,0 +1,403 @@
+"""The data side of the services: one :class:`Services` per app process over one store and case set.
+
+Results are tlac_core's own result objects (RunData, ReplayResult, ...), handed to
+the figure builders as they are. What is expensive is memoised in this process (bounded LRU,
+one computation per key even under concurrent requests):
+
+- the baseline runs of the case set (RunData), the estimation and separation results;
+- the auto cut-off (coherence of the baseline);
+- the detector statistics per (cut-off, T_BS, T_BL), the thresholds per (cut-off, T_BS, T_BL,
+  q, population), the replay per parameter set: the preview of a slider move reuses them;
+- the prepared TLAC setup per parameter set and its closed-loop runs per setup digest;
+- exceedance curves (fit and seed bootstrap) and reports per setup digest.
+
+Closed-loop results live only in the tlac_core store (keyed by case and setup, which holds the
+parameters and thresholds), never in the Dash job cache: returning to a parameter set that was
+run is a store lookup.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import multiprocessing
+import os
+from collections.abc import Callable, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from app.services.memo import Memo
+from app.services.params import params_key
+from tlac_core.analysis.coherence import estimation_coherence
+from tlac_core.analysis.detector import detector_statistics
+from tlac_core.analysis.energy import aep_loss, derating_events, energy_loss
+from tlac_core.analysis.estimation_error import estimation_errors
+from tlac_core.analysis.exceedance import compare, exceedance, extremes
+from tlac_core.analysis.replay import replay
+from tlac_core.analysis.separation import separation
+from tlac_core.analysis.sweep import tradeoff_table
+from tlac_core.analysis.thresholds import compute_thresholds
+from tlac_core.control.tlac import TlacParams
+from tlac_core.paths import resolve_cache_dir
+from tlac_core.schema import ConfigError, from_dict, to_dict
+from tlac_core.simulation.cases import resolve_case_set
+from tlac_core.simulation.setup import default_setup
+from tlac_core.store import Store, StoreError
+from tlac_core.workflow.reports import tlac_report
+from tlac_core.workflow.runs import ensure_runs, load_runs
+from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
+
+__all__ = ["Services", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView", "BaselineMissing",
+           "EXCEEDANCE_PROBABILITIES"]
+
+#: Exceedance probabilities (per 100 s segment) offered for the load-change table.
+EXCEEDANCE_PROBABILITIES = (0.1, 0.05, 0.01, 0.001)
+
+
+class BaselineMissing(Exception):
+    """The baseline runs of the case set are not (all) in the store yet."""
+
+    def __init__(self, missing: int, total: int):
+        super().__init__(f"{missing} of {total} baseline runs are missing")
+        self.missing, self.total = missing, total
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Preview:
+    """The open-loop replay of a parameter set on the baseline runs."""
+
+    params: TlacParams
+    cutoff: float  #: [Hz] the filter cut-off used
+    cutoff_auto: bool  #: True when it came from the coherence
+    thresholds: Any  #: tlac_core.analysis.thresholds.ThresholdResult
+    replay: Any  #: tlac_core.analysis.replay.ReplayResult
+
+    @property
+    def summary(self) -> dict[str, float | None]:
+        """Predicted derated time fractions and energy cost [%] per DLC."""
+        by = self.replay.by_dlc
+        return {"derated_ntm": by["ntm"]["derated_fraction"], "derated_etm": by["etm"]["derated_fraction"],
+                "energy_ntm_pct": by["ntm"]["energy_cost_pct"], "energy_etm_pct": by["etm"]["energy_cost_pct"],
+                "cutoff_hz": self.cutoff, "replay_s": self.replay.elapsed_s}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Baseline and closed-loop TLAC runs of the case set for one parameter set."""
+
+    params: TlacParams
+    setup_digest: str
+    cutoff: float
+    baseline: Any  #: RunData
+    tlac: Any  #: RunData
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ExceedanceView:
+    """Exceedance curves per load channel (baseline, TLAC or None) and the load change table."""
+
+    baseline: Mapping[str, Any]
+    tlac: Mapping[str, Any] | None
+    compare: pd.DataFrame | None
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EnergyView:
+    loss: Any  #: EnergyLoss
+    aep: Any  #: AEPLoss
+    events: pd.DataFrame
+
+
+@contextlib.contextmanager
+def _executor(workers: int):
+    """None (run in this process) for one worker, else a pool of ``workers`` spawned processes."""
+    if workers <= 1:
+        yield None
+        return
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        yield ex
+
+
+class Services:
+    """The data of one case set in one store, for one app process.
+
+    ``cache_dir`` None is tlac_core's default store (``$TLAC_CACHE_DIR`` or ``cached_runs/``);
+    ``case_set`` is ``reference`` or a case-matrix TOML path. Raises ConfigError for a bad case
+    set and StoreError for a store that cannot be opened.
+    """
+
+    def __init__(self, cache_dir: str | os.PathLike | None = None, case_set: str = "reference", *,
+                 n_boot: int = 200):
+        self.cache_dir = resolve_cache_dir(cache_dir)
+        self.store = Store(self.cache_dir)
+        self.case_set = resolve_case_set(case_set)
+        self.case_set_name = case_set
+        self.cases = self.case_set.cases()
+        self.setup = default_setup()
+        self.rated_power = float(self.setup.turbine.generator.rated_power)
+        self.n_boot = int(n_boot)
+        self._one = Memo(16)  # singletons: baseline, estimation, separation, cutoff, curves
+        self._stats = Memo(4)  # detector statistics: (n_cases, n_t) arrays, a few MB each
+        self._thresholds = Memo(32)
+        self._preview = Memo(64)
+        self._prepared = Memo(64)
+        self._closed = Memo(4)  # closed-loop RunData, tens of MB for the reference set
+        self._curves = Memo(8)
+        self._reports = Memo(256)
+        self._energy = Memo(8)
+        self._setup_keys = Memo(128)
+        self._digests = Memo(256)
+
+    # ------------------------------------------------------------------ the case set
+    @property
+    def store_root(self) -> Path:
+        return self.store.root
+
+    @property
+    def writable(self) -> bool:
+        return self.store.writable
+
+    def case_labels(self) -> list[str]:
+        """Labels of the cases, in the set's order (the case pickers' options)."""
+        return [c.label for c in self.cases]
+
+    def case_set_description(self) -> str:
+        cs = self.case_set
+        return (f"{cs.name}: {len(self.cases)} cases ({'/'.join(cs.models)}, "
+                f"{', '.join(f'{u:g}' for u in cs.wind_speeds)} m/s, {len(cs.seeds)} seeds, "
+                f"{cs.duration:g} s with {cs.transient:g} s transient)")
+
+    def _keys(self, setup) -> list[str]:
+        """Store keys of the set's cases run with ``setup`` (hashing a setup's description costs
+        milliseconds per case, so they are computed once per setup)."""
+        return self._setup_keys.get(setup.digest, lambda: [self.store.key_for(setup.key_spec(c)) for c in self.cases])
+
+    def _missing(self, setup) -> int:
+        """How many of the set's cases run with ``setup`` the store lacks (cheap after the first
+        call: the same test as workflow.runs.missing_cases on memoised keys)."""
+        return sum(not self.store.contains(k) for k in self._keys(setup))
+
+    def baseline_status(self) -> tuple[int, int]:
+        """(missing, total) baseline runs of the case set in the store."""
+        return self._missing(self.setup), len(self.cases)
+
+    def baseline_ready(self) -> bool:
+        if self._one.peek("baseline") is not None:
+            return True
+        return self.baseline_status()[0] == 0
+
+    def build_baseline(self, progress: Callable[[float, int], None] | None = None, workers: int = 1) -> dict:
+        """Run the missing baseline cases (first use); ``progress(done, total)``; ``workers`` as
+        in :meth:`run_closed_loop`."""
+        with _executor(workers) as ex:
+            _, summary = ensure_runs(self.store, self.setup, self.cases, progress=progress, executor=ex,
+                                     cache_dir=self.cache_dir)
+        self._one.clear()
+        return summary.as_dict()
+
+    def baseline(self):
+        """The baseline runs (RunData); raises BaselineMissing before the first-use build."""
+        def load():
+            missing, total = self.baseline_status()
+            if missing:
+                raise BaselineMissing(missing, total)
+            return load_runs(self.store, self.setup, self.cases)
+        return self._one.get("baseline", load)
+
+    # ------------------------------------------------------------------ estimation, separation
+    def coherence(self):
+        """Estimate/actual coherence of the baseline runs (CoherenceResult)."""
+        return self._one.get("coherence", lambda: estimation_coherence(self.baseline()))
+
+    def estimation_errors(self):
+        """Estimation error statistics per channel (dict of EstimationError)."""
+        return self._one.get("errors", lambda: estimation_errors(self.baseline()))
+
+    def separation(self):
+        """ETM/NTM separation of the estimated segment statistics (SeparationResult)."""
+        return self._one.get("separation", lambda: separation(self.baseline(), estimated=True))
+
+    def auto_cutoff(self) -> float:
+        """Cut-off where the coherence of the shears falls to 0.5 [Hz]."""
+        return self._one.get("cutoff", lambda: auto_cutoff(self.baseline()))
+
+    # ------------------------------------------------------------------ the replay preview
+    def cutoff_of(self, params: TlacParams) -> float:
+        return float(params.cutoff) if params.cutoff else self.auto_cutoff()
+
+    def detector_statistics(self, cutoff: float, t_bs: float, t_bl: float):
+        """Detector statistics of the baseline (memoised per cut-off and buffer lengths)."""
+        key = (round(cutoff, 12), t_bs, t_bl)
+        return self._stats.get(key, lambda: detector_statistics(self.baseline(), cutoff, t_bs, t_bl))
+
+    def thresholds(self, params: TlacParams):
+        """The threshold table of ``params`` (ThresholdResult)."""
+        f_c = self.cutoff_of(params)
+        key = (round(f_c, 12), params.t_bs, params.t_bl, params.quantile, params.population)
+        return self._thresholds.get(key, lambda: compute_thresholds(
+            self.baseline(), params, f_c, statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl)))
+
+    def preview(self, params: TlacParams) -> Preview:
+        """The detector replayed open loop on the baseline: derated fractions, energy cost,
+        thresholds (no closed-loop run)."""
+        def compute():
+            f_c = self.cutoff_of(params)
+            thr = self.thresholds(params)
+            rep = replay(self.baseline(), params, thr.table, f_c, self.rated_power,
+                         statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl))
+            return Preview(params, f_c, not params.cutoff, thr, rep)
+        return self._preview.get(params_key(params), compute)
+
+    # ------------------------------------------------------------------ closed loop
+    def prepared(self, params: TlacParams):
+        """The TLAC setup of ``params`` on this baseline (PreparedTlac; names the stored runs)."""
+        return self._prepared.get(params_key(params), lambda: prepare_tlac(params, self.setup, self.baseline(),
+                                                                     cutoff=self.auto_cutoff()))
+
+    def setup_digest(self, params: TlacParams) -> str:
+        return self._digests.get(params_key(params), lambda: self.prepared(params).setup.digest)
+
+    def closed_loop_status(self, params: TlacParams) -> tuple[int, int]:
+        """(missing, total) closed-loop runs of ``params`` in the store."""
+        return self._missing(self.prepared(params).setup), len(self.cases)
+
+    def closed_loop(self, params: TlacParams) -> ClosedLoop | None:
+        """The stored closed-loop runs of ``params``, or None when they are not (all) there."""
+        prep = self.prepared(params)
+        digest = self.setup_digest(params)
+        hit = self._closed.peek(digest)
+        if hit is None and self._missing(prep.setup):
+            return None
+        tlac = self._closed.get(digest, lambda: load_runs(self.store, prep.setup, self.cases))
+        return ClosedLoop(params, digest, prep.cutoff, self.baseline(), tlac)
+
+    def run_closed_loop(self, params: TlacParams, progress: Callable[[float, int], None] | None = None,
+                        workers: int = 1) -> dict:
+        """Run the case set closed loop with ``params`` (missing cases only; results go to the
+        store). ``progress(done, total)`` counts cases; raising from it stops the run. With
+        ``workers`` > 1 the batches run on a pool of that many processes (progress then moves
+        per finished batch of cases)."""
+        with _executor(workers) as ex:
+            run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
+                           cache_dir=self.cache_dir)
+        s = run.tlac_summary
+        return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
+                "from_store": s.from_store, "wall_s": s.wall_s}
+
+    # ------------------------------------------------------------------ exceedance, energy
+    def _curves_of(self, key: str, runs):
+        return self._curves.get(key, lambda: exceedance(extremes(runs), n_boot=self.n_boot, seed=0))
+
+    def exceedance(self, params: TlacParams | None,
+                   probabilities: tuple[float, ...] = (0.1, 0.01)) -> ExceedanceView:
+        """Exceedance curves of the baseline and (when run) of TLAC with ``params``, and the fitted
+        load change at ``probabilities`` (per 100 s segment)."""
+        base = self._curves_of("baseline", self.baseline())
+        cl = self.closed_loop(params) if params is not None else None
+        if cl is None:
+            return ExceedanceView(base, None, None)
+        tl = self._curves_of(cl.setup_digest, cl.tlac)
+        return ExceedanceView(base, tl, compare(base, tl, probabilities=tuple(probabilities)))
+
+    def energy(self, params: TlacParams) -> EnergyView | None:
+        """Energy loss per DLC and wind speed, AEP-weighted, and per derating event (None before
+        a closed-loop run of ``params``)."""
+        cl = self.closed_loop(params)
+        if cl is None:
+            return None
+
+        def compute():
+            return EnergyView(energy_loss(cl.baseline, cl.tlac),
+                              aep_loss(cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class),
+                              derating_events(cl.tlac, cl.baseline))
+        return self._energy.get(cl.setup_digest, compute)
+
+    # ------------------------------------------------------------------ history
+    def report(self, params: TlacParams) -> dict | None:
+        """tlac_report of the stored closed-loop runs of ``params`` (None when not run)."""
+        cl = self.closed_loop(params)
+        if cl is None:
+            return None
+        return self._reports.get(cl.setup_digest, lambda: tlac_report(
+            cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class))
+
+    def _stored_tlac_params(self) -> dict[str, TlacParams]:
+        """Setup digest -> parameters of every TLAC setup with stored runs of this set's cases."""
+        labels = set(self.case_labels())
+        by_setup: dict[str, list[str]] = {}
+        for row in self.store.entries():
+            s = row.get("summary") or {}
+            if s.get("controller") == "tlac" and s.get("label") in labels and s.get("setup"):
+                by_setup.setdefault(s["setup"], []).append(row["key"])
+        out = {}
+        for digest, keys in by_setup.items():
+            if len(set(keys)) < len(labels):
+                continue
+            entry = self.store.get(keys[0])
+            tl = (entry.meta.get("setup") or {}).get("tlac") if entry is not None else None
+            if not isinstance(tl, dict):
+                continue
+            try:
+                out[digest] = from_dict(TlacParams, tl, edge=False)
+            except ConfigError:
+                continue  # written by another version of the parameters
+        return out
+
+    def history(self) -> pd.DataFrame:
+        """Every closed-loop TLAC parameter set of this case set in the store: its parameters, the
+        load changes, energy losses and derated fractions, and ``pareto`` (AEP loss vs tower-bottom
+        reduction at probability 0.01). Empty before the first closed-loop run."""
+        rows = []
+        for digest, params in self._stored_tlac_params().items():
+            try:
+                if self.setup_digest(params) != digest:
+                    continue  # run on another baseline (other turbine, model version or case set)
+                if self.closed_loop(params) is None:
+                    continue
+            except (ConfigError, StoreError, BaselineMissing):
+                continue
+            row = {"setup": digest, **to_dict(params), "cutoff_hz": self.prepared(params).cutoff,
+                   "tower_fa_reduction_pct": None, "energy_loss_aep_pct": None, "note": ""}
+            try:
+                rep = self.report(params)
+            except ConfigError as err:  # e.g. an AEP weighting needs two NTM wind speeds
+                row["note"] = str(err)
+                rows.append(row)
+                continue
+            for load, changes in rep["load_change_pct"].items():
+                for p, v in changes.items():
+                    row[f"{load}_{p}_pct"] = v
+            row["tower_fa_reduction_pct"] = -(rep["load_change_pct"]["tower_fa"].get("p0.01") or 0.0)
+            row.update({f"energy_loss_{k}_pct": v for k, v in rep["energy_loss_pct"].items()})
+            row.update({f"derated_{k}": v for k, v in rep["derated_fraction"].items()})
+            rows.append(row)
+        if not rows:
+            return pd.DataFrame()
+        return tradeoff_table(rows).sort_values("setup").reset_index(drop=True)
+
+    def params_of_setup(self, digest: str) -> TlacParams | None:
+        """The parameters of a stored TLAC setup (a History row), or None."""
+        return self._stored_tlac_params().get(digest)
+
+    # ------------------------------------------------------------------ start-up
+    def warm_up(self, stage: str = "all") -> None:
+        """Compute ahead what the views need: ``preview`` the baseline runs and the default
+        preview, ``estimation`` the first tab's results, ``rest`` the other tabs' baseline
+        results, or ``all``."""
+        try:
+            self.baseline()
+        except BaselineMissing:
+            return
+        params = TlacParams()
+        if stage in ("preview", "all"):
+            self.preview(params)
+        if stage in ("estimation", "all"):
+            self.coherence()
+            self.estimation_errors()
+        if stage in ("rest", "all"):
+            self.closed_loop_status(params)
+            self.separation()
+            self._curves_of("baseline", self.baseline())

@@ -1,0 +1,105 @@
+"""The dashboard's views: one module per tab, plus the control panel, the replay preview strip,
+the job controls and the exports. Each module keeps its callback bodies as module-level
+functions (importable and callable in tests) and registers thin wrappers with ``register(app,
+ctx)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import threading
+import time
+from typing import Any
+
+__all__ = ["AppContext", "CONTEXTS", "context_for", "register_all", "figure_builders", "prebuild_first_view",
+           "start_warm_up", "REST_DELAY_S"]
+
+log = logging.getLogger("tlac.app")
+
+#: the other tabs' results are prepared this long after the first view's, so that they do not
+#: compete for the CPU with the first page load
+REST_DELAY_S = 4.0
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class AppContext:
+    """What the callbacks of one app need: its services, job records and settings."""
+
+    svc: Any  #: app.services.Services
+    records: Any  #: app.jobs.JobRecords
+    settings: Any  #: app.settings.AppSettings
+    uid: str  #: names this app in job requests (background jobs look it up in CONTEXTS)
+
+
+#: uid -> context of every app created in this process (a forked job inherits it; a Celery
+#: worker creates its own app from the environment)
+CONTEXTS: dict[str, AppContext] = {}
+
+
+def context_for(uid: str | None) -> AppContext:
+    """The context named ``uid``, else the only one of this process (a Celery worker)."""
+    if uid in CONTEXTS:
+        return CONTEXTS[uid]
+    if len(CONTEXTS) == 1:
+        return next(iter(CONTEXTS.values()))
+    raise LookupError(f"no app {str(uid)[:16]!r} in this process")
+
+
+def figure_builders():
+    """view name -> its module's ``figures(svc, state)``, and the preview strip's."""
+    from app.views import closed_loop, energy, estimation, exceedance, history, preview, separation
+
+    return {"estimation": estimation.figures, "separation": separation.figures, "closed-loop": closed_loop.figures,
+            "exceedance": exceedance.figures, "energy": energy.figures, "history": history.figures,
+            "preview": preview.figures}
+
+
+def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
+    """Build the first view's figures (preview strip, estimation tab) for the default state."""
+    from app.views.common import guarded, make_state, memoised
+
+    state = make_state(None)
+    for view in views:
+        for thunk in memoised(svc, state, figure_builders()[view](svc, state)).values():
+            guarded(thunk)
+
+
+def _warm_up(svc) -> None:
+    try:
+        for stage in ("preview", "estimation"):  # in the order the page shows them
+            svc.warm_up(stage)
+            prebuild_first_view(svc, (stage,))
+        time.sleep(REST_DELAY_S)
+        svc.warm_up("rest")
+    except Exception:  # the page shows the same error when it asks for the data
+        log.exception("warm-up failed")
+
+
+def start_warm_up(svc) -> threading.Thread:
+    """Load the baseline runs and build the first view (preview strip, estimation tab) in a
+    daemon thread, then the other tabs' baseline results, so that the first page and tab switches
+    are quick. (The image renderer, a headless Chromium that takes seconds to start, is left to
+    the first PNG/SVG export: started here it would take the CPU from the page.)"""
+    thread = threading.Thread(target=_warm_up, args=(svc,), name="tlac-warm-up", daemon=True)
+    thread.start()
+    return thread
+
+
+def register_all(app, ctx: AppContext) -> None:
+    from app.views import (
+        closed_loop,
+        energy,
+        estimation,
+        exceedance,
+        exports,
+        history,
+        panel,
+        preview,
+        run,
+        separation,
+    )
+
+    CONTEXTS[ctx.uid] = ctx
+    for module in (panel, preview, run, estimation, separation, closed_loop, exceedance, energy, history, exports):
+        module.register(app, ctx)

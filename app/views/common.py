@@ -1,0 +1,158 @@
+"""What the views share: the page state a figure depends on, the figure card, and the guarded
+rendering of FigureData into callback outputs.
+
+A view module defines ``figures(svc, state) -> {figure name: thunk}`` (each thunk builds one
+FigureData through services and the figure builders), ``layout(svc)`` and ``register(app,
+ctx)``. The display callbacks evaluate every thunk of a view; the export callback only the one
+asked for, so a download never rebuilds a whole view.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import pandas as pd
+from dash import Output, dcc, html
+from dash.exceptions import PreventUpdate
+
+from app import ids
+from app.figures.common import FigureData, empty_figure, export_name, graph_config
+from app.services import (
+    EXCEEDANCE_PROBABILITIES,
+    BaselineMissing,
+    ConfigError,
+    StoreError,
+    check_params,
+    default_values,
+    params_digest,
+)
+from app.services.memo import Memo
+
+__all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
+           "modebar_config", "memoised", "FORMAT_TITLES", "BASELINE_ONLY"]
+
+log = logging.getLogger("tlac.app")
+
+#: shown until a figure's callback answers (a plain dict: building 14 go.Figure per page load costs ~0.4 s)
+PLACEHOLDER = {"data": [], "layout": {"xaxis": {"visible": False}, "yaxis": {"visible": False}, "height": 300,
+                                      "annotations": [{"text": "computing…", "showarrow": False, "xref": "paper",
+                                                       "yref": "paper", "x": 0.5, "y": 0.5}]}}
+
+FORMAT_TITLES = {"png": "PNG image (server-side render)", "svg": "SVG vector image (server-side render)",
+                 "html": "standalone interactive HTML (works offline)", "csv": "the data behind the figure (CSV)"}
+
+
+@dataclasses.dataclass(frozen=True)
+class ViewState:
+    """Everything a figure of the page depends on besides the store."""
+
+    params: Any  #: TlacParams (the last valid set of the panel)
+    digest: str  #: params_digest(params): names exports
+    est_case: int = 0
+    cl_case: int = 0
+    probabilities: tuple[float, ...] = (0.1, 0.01)
+    hist_a: str | None = None
+    hist_b: str | None = None
+
+
+def _case(value, default: int = 0) -> int:
+    return value if isinstance(value, int) and not isinstance(value, bool) and value >= 0 else default
+
+
+def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabilities=None, hist_a=None,
+               hist_b=None) -> ViewState:
+    """The ViewState of the page's stores and pickers (anything unusable falls back to defaults)."""
+    values = (params_data or {}).get("values") if isinstance(params_data, Mapping) else None
+    check = check_params(values) if isinstance(values, Mapping) else None
+    params = check.params if check is not None and check.ok else check_params(default_values()).params
+    probs = tuple(sorted({float(p) for p in (probabilities or ()) if p in EXCEEDANCE_PROBABILITIES},
+                         reverse=True)) or (0.1, 0.01)
+    return ViewState(params, params_digest(params), _case(est_case), _case(cl_case), probs,
+                     hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None)
+
+
+def modebar_config(name: str, digest: str) -> dict:
+    """The graph config whose camera button saves ``<figure>_<digest>.png``."""
+    return graph_config(export_name(name, digest, "png").rsplit(".", 1)[0])
+
+
+def figure_card(name: str, title: str, note: str = "") -> html.Section:
+    """A figure with its title, export buttons (PNG, SVG, HTML, CSV) and caption."""
+    buttons = [html.Button(fmt.upper(), id=ids.export(name, fmt), n_clicks=0, className=f"export export-{fmt}",
+                           title=f"Download {FORMAT_TITLES[fmt]}") for fmt in ids.EXPORT_FORMATS]
+    return html.Section(id=ids.card(name), className="figure-card", children=[
+        html.Div(className="figure-head", children=[
+            html.H3(title), html.Div(buttons, className="export-buttons", role="group",
+                                     **{"aria-label": f"export {title}"})]),
+        html.P(note, className="figure-note") if note else None,
+        dcc.Loading(dcc.Graph(id=ids.graph(name), config=modebar_config(name, ""),
+                              figure=PLACEHOLDER),
+                    type="dot", delay_show=500),
+        html.P(id=ids.caption(name), className="caption"),
+    ])
+
+
+def figure_outputs(names: Sequence[str]) -> list[Output]:
+    """figure, caption and config of each figure in ``names``."""
+    out = []
+    for n in names:
+        out += [Output(ids.graph(n), "figure"), Output(ids.caption(n), "children"), Output(ids.graph(n), "config")]
+    return out
+
+
+#: figures that depend only on the baseline runs and the page state, never on closed-loop runs:
+#: built once per state (the same state gives the same figure until the process ends)
+BASELINE_ONLY = frozenset({"replay-summary", "estimation-timeseries", "coherence", "error-histograms",
+                           "separation-scatter", "separability", "replay-timeseries"})
+_BUILT = Memo(48)
+
+
+def memoised(svc, state: ViewState, thunks: Mapping[str, Callable[[], FigureData]]) -> dict:
+    """``thunks`` with the :data:`BASELINE_ONLY` ones memoised per (services, figure, state); a
+    build that raises is not kept (it is retried, e.g. once the first-use build is done)."""
+    out = dict(thunks)
+    for name, thunk in thunks.items():
+        if name in BASELINE_ONLY:
+            out[name] = lambda name=name, thunk=thunk: _BUILT.get((id(svc), name, state), thunk)
+    return out
+
+
+def _placeholder(message: str, caption: str) -> FigureData:
+    return FigureData(empty_figure(message), pd.DataFrame(), caption)
+
+
+def guarded(build: Callable[[], FigureData]) -> FigureData:
+    """``build()``, or a blank figure that says why there is nothing to show."""
+    try:
+        return build()
+    except BaselineMissing as err:
+        return _placeholder("baseline runs are being built…", f"The view opens when the first-use build is done "
+                            f"({err}).")
+    except (ConfigError, StoreError) as err:
+        return _placeholder(str(err)[:120], f"Cannot show this figure: {err}")
+    except Exception as err:  # a bug must not take the page down: say so, log the traceback
+        log.exception("figure build failed")
+        return _placeholder(f"internal error: {type(err).__name__}", f"This figure failed ({type(err).__name__}: "
+                            f"{err}); the server log has the traceback.")
+
+
+def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
+    """Callback values (figure, caption, config per name) of a view."""
+    out: list = []
+    for n in names:
+        fd = guarded(thunks[n])
+        out += [fd.figure, fd.caption, modebar_config(n, digest)]
+    return out
+
+
+def display(view: str, figures: Callable, svc, active: str | None, baseline_state: Mapping | None,
+            state: ViewState) -> list:
+    """The outputs of ``view`` when it is the active tab and the baseline is there; otherwise no
+    update (a hidden tab is brought up to date when it is opened)."""
+    if active != view or not (baseline_state or {}).get("ready"):
+        raise PreventUpdate
+    names = ids.VIEWS[view]
+    return render(memoised(svc, state, figures(svc, state)), names, state.digest)

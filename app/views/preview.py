@@ -1,0 +1,120 @@
+"""The replay preview above the tabs: on every parameter change, the detector replayed open loop
+on the stored baseline estimates (derated time fractions and energy cost per DLC, the threshold
+curves) before any closed-loop run; and whether the closed-loop runs of the set are stored."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from dash import ALL, Input, Output, State, html
+from dash.exceptions import PreventUpdate
+
+from app import ids
+from app.figures import replay_summary
+from app.ids import Ids
+from app.services import BaselineMissing, ConfigError, StoreError
+from app.views.common import ViewState, figure_card, figure_outputs, make_state, memoised, render
+from app.views.panel import panel_check, params_store
+
+__all__ = ["layout", "figures", "kpis", "update_preview", "preview_from_panel", "closed_loop_status", "register",
+           "FIGURES"]
+
+FIGURES = ("replay-summary",)
+
+
+def layout() -> html.Section:
+    return html.Section(className="preview", children=[
+        html.Div(id=Ids.KPI, className="kpis", children=kpis(None)),
+        figure_card("replay-summary", "Replay preview: thresholds and predicted derating"),
+    ])
+
+
+def _pct(x) -> str:
+    return "–" if x is None else f"{100 * x:.1f} %"
+
+
+def _kpi(title: str, value: str, note: str, key: str) -> html.Div:
+    return html.Div(className=f"kpi kpi-{key}", children=[
+        html.Div(title, className="kpi-title"), html.Div(value, className="kpi-value", id=f"kpi-{key}"),
+        html.Div(note, className="kpi-note")])
+
+
+def kpis(summary: Mapping | None) -> list:
+    """The KPI boxes of a Preview summary (dashes before the baseline exists)."""
+    s = summary or {}
+    e_n, e_e = s.get("energy_ntm_pct"), s.get("energy_etm_pct")
+    cutoff = s.get("cutoff_hz")
+    return [
+        _kpi("NTM derated time", _pct(s.get("derated_ntm")), "predicted, DLC 1.2", "derated-ntm"),
+        _kpi("ETM derated time", _pct(s.get("derated_etm")), "predicted, DLC 1.3", "derated-etm"),
+        _kpi("NTM energy cost", "–" if e_n is None else f"{e_n:.2f} %", "upper bound (open loop)", "energy-ntm"),
+        _kpi("ETM energy cost", "–" if e_e is None else f"{e_e:.2f} %", "upper bound (open loop)", "energy-etm"),
+        _kpi("filter cut-off", "–" if cutoff is None else f"{cutoff:.3f} Hz",
+             s.get("cutoff_note", ""), "cutoff"),
+    ]
+
+
+def figures(svc, state: ViewState) -> dict:
+    def summary():
+        pv = svc.preview(state.params)
+        return replay_summary(pv.replay, pv.thresholds, quantile=state.params.quantile)
+    return {"replay-summary": summary}
+
+
+def update_preview(svc, params_data, baseline_state) -> list:
+    """[KPI boxes, replay-summary figure, caption, config]."""
+    if not (baseline_state or {}).get("ready"):
+        raise PreventUpdate
+    state = make_state(params_data)
+    try:
+        pv = svc.preview(state.params)
+        summary = {**pv.summary, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
+    except (BaselineMissing, ConfigError, StoreError):
+        summary = None
+    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, state.digest)]
+
+
+def closed_loop_status(svc, params_data, baseline_state) -> html.Span:
+    """Whether the closed-loop runs of the current parameter set are stored."""
+    if not (baseline_state or {}).get("ready"):
+        return html.Span("Closed loop: waiting for the baseline runs.", className="status-muted")
+    state = make_state(params_data)
+    try:
+        missing, total = svc.closed_loop_status(state.params)
+        digest = svc.setup_digest(state.params)
+    except (BaselineMissing, ConfigError, StoreError) as err:
+        return html.Span(f"Closed loop: {err}", className="error")
+    if missing == 0:
+        return html.Span([html.Strong("Closed loop: stored"), f" — all {total} cases of setup {digest} are in the "
+                          "store; the views show them."], className="status-ok")
+    done = total - missing
+    return html.Span([html.Strong("Closed loop: not run"), f" for these parameters ({done}/{total} cases stored, "
+                      f"setup {digest}); press Run to simulate the set with TLAC."], className="status-muted")
+
+
+def preview_from_panel(svc, values, id_list, cutoff_mode, baseline_state) -> list:
+    """update_preview straight from the panel's controls (a slider move is one request), plus the
+    parameter set shown for the ``params`` store, which then triggers the closed-loop status and
+    the views; invalid values: no update (everything keeps the last valid set)."""
+    check = panel_check(values, id_list, cutoff_mode)
+    if not check.ok:
+        raise PreventUpdate
+    data = params_store(check.params)
+    return [*update_preview(svc, data, baseline_state), data]
+
+
+def register(app, actx) -> None:
+    @app.callback(Output(Ids.KPI, "children"), *figure_outputs(FIGURES), Output(Ids.PARAMS, "data"),
+                  Input({"type": ids.PARAM, "name": ALL}, "value"), Input(Ids.CUTOFF_MODE, "value"),
+                  Input(Ids.BASELINE, "data"), State({"type": ids.PARAM, "name": ALL}, "id"))
+    def _preview(values, cutoff_mode, baseline_state, id_list):
+        return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state)
+
+    # after the preview has answered (it needs the CPU first: it writes PARAMS), and whenever the
+    # store grew
+    @app.callback(Output(Ids.CLOSED_LOOP_STATUS, "children"),
+                  Input(Ids.PARAMS, "data"), Input(Ids.JOB_RESULT, "data"), Input(Ids.STORE_VERSION, "data"),
+                  State(Ids.BASELINE, "data"))
+    def _status(params_data, _result, _version, baseline_state):
+        return closed_loop_status(actx.svc, params_data, baseline_state)
+

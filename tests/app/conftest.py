@@ -1,0 +1,166 @@
+"""Fixtures of the dashboard tests: a small case set whose baseline runs are built once per
+session into a temporary store, clones of that store per test module (results written by one
+module never leak into another), the live ``tlac app`` server for the browser tests, and the
+Playwright launch arguments for Debian's Chromium (no ``playwright install``).
+
+The small set: NTM and ETM at 12 and 14 m/s, seeds 1 and 2, direction 0, 200 s with a 50 s
+transient (8 cases, about 10 s to build with the turbulence boxes); TLAC parameters with a
+30 s short and 120 s long buffer so both buffers fill within the runs.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+from types import SimpleNamespace
+
+import psutil
+import pytest
+
+from tlac_core.control.tlac import TlacParams
+from tlac_core.schema import dump_toml
+from tlac_core.simulation.cases import CaseSet
+from tlac_core.simulation.setup import default_setup
+from tlac_core.store import Store
+from tlac_core.workflow.runs import ensure_runs
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+SMALL_SET = CaseSet(name="small", models=("NTM", "ETM"), wind_speeds=(12.0, 14.0), seeds=(1, 2),
+                    directions=(0.0,), duration=200.0, transient=50.0)
+#: TLAC parameters whose buffers fill within the small set's 150 s of post-transient time
+PARAMS = TlacParams(t_bs=30.0, t_bl=120.0)
+
+
+@pytest.fixture(scope="session")
+def small_env(tmp_path_factory):
+    """A store with the baseline runs of SMALL_SET (built once), and the set's TOML file."""
+    root = tmp_path_factory.mktemp("tlac-app")
+    cache = root / "cache"
+    set_file = root / "small.toml"
+    set_file.write_text(dump_toml(SMALL_SET), encoding="utf-8")
+    ensure_runs(Store(cache), default_setup(), SMALL_SET.cases(), cache_dir=cache)
+    return SimpleNamespace(root=root, cache=cache, set_file=set_file, case_set=SMALL_SET, params=PARAMS)
+
+
+def clone_store(src: Path, dst: Path) -> Path:
+    """A copy of the store at ``src`` (its entries), sharing the turbulence-box and table caches."""
+    dst.mkdir(parents=True)
+    for name in ("FORMAT", "manifest.json"):
+        if (src / name).exists():
+            shutil.copy2(src / name, dst / name)
+    shutil.copytree(src / "objects", dst / "objects")
+    for name in ("wind", "tables"):
+        if (src / name).exists():
+            os.symlink(src / name, dst / name)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def env(small_env, tmp_path_factory):
+    """This module's own copy of the small store (baseline runs only, at the start)."""
+    cache = clone_store(small_env.cache, tmp_path_factory.mktemp("store") / "cache")
+    return SimpleNamespace(**{**vars(small_env), "cache": cache})
+
+
+@pytest.fixture
+def fresh_store(env, tmp_path):
+    """A test's own copy of the module's store."""
+    return clone_store(env.cache, tmp_path / "fresh-cache")
+
+
+# ----------------------------------------------------------------------------- live server
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_app(cache: Path, set_file: Path, log: Path, *extra: str, timeout: float = 60.0):
+    """``tlac app`` as a subprocess on a free loopback port; returns (process, url)."""
+    port = free_port()
+    env = {**os.environ, "BROWSER_PATH": CHROMIUM, "CHOREO_PROXY_SERVER": "http://127.0.0.1:9"}
+    env.pop("TLAC_CACHE_DIR", None)
+    script = Path(sys.executable).with_name("tlac")
+    tlac = [str(script)] if script.exists() else [sys.executable, "-m", "tlac_core.cli"]
+    cmd = [*tlac, "app", "--host", "127.0.0.1", "--port", str(port), "--cache-dir", str(cache),
+           "--set", str(set_file), *extra]
+    out = open(log, "w")  # noqa: SIM115 - closed with the process
+    proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+    url, deadline = f"http://127.0.0.1:{port}/", time.time() + timeout
+    while True:
+        try:
+            urllib.request.urlopen(url, timeout=1).read()
+            return proc, url
+        except OSError:
+            if time.time() > deadline or proc.poll() is not None:
+                stop_app(proc)
+                raise RuntimeError(f"tlac app did not start:\n{log.read_text()}") from None
+            time.sleep(0.2)
+
+
+def stop_app(proc: subprocess.Popen) -> None:
+    """Stop the server and every process it started (background jobs, the image renderer)."""
+    try:
+        kids = psutil.Process(proc.pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        kids = []
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+    for k in kids:
+        try:
+            k.kill()
+        except psutil.NoSuchProcess:
+            pass
+
+
+@pytest.fixture
+def start_server():
+    """Start ``tlac app`` servers in a test: ``start_server(cache, set_file, log) -> url``;
+    all are stopped (with their children) at the end of the test."""
+    started = []
+
+    def start(cache: Path, set_file: Path, log: Path, *extra: str) -> str:
+        proc, url = start_app(cache, set_file, log, *extra)
+        started.append(proc)
+        return url
+
+    yield start
+    for proc in started:
+        stop_app(proc)
+
+
+@pytest.fixture(scope="module")
+def live_app(env, tmp_path_factory):
+    """``tlac app`` on this module's store; yields (url, cache dir)."""
+    log = tmp_path_factory.mktemp("log") / "server.log"
+    proc, url = start_app(env.cache, env.set_file, log)
+    try:
+        yield SimpleNamespace(url=url, cache=env.cache, log=log, proc=proc)
+    finally:
+        stop_app(proc)
+
+
+# ----------------------------------------------------------------------------- playwright
+@pytest.fixture(scope="session")
+def browser_type_launch_args(browser_type_launch_args):
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"browser tests need Debian's Chromium at {CHROMIUM} (apt-get install chromium)")
+    return {**browser_type_launch_args, "executable_path": CHROMIUM, "headless": True, "args": CHROMIUM_FLAGS}
+
+
+@pytest.fixture(scope="session")
+def browser_context_args(browser_context_args):
+    return {**browser_context_args, "viewport": {"width": 1500, "height": 1000}, "accept_downloads": True}

@@ -1,0 +1,307 @@
+"""Headless Chromium against a live ``tlac app`` on the small case set (Playwright, Debian's
+/usr/bin/chromium; skipped with a reason only when it is missing): every view renders without
+console errors; q moves the thresholds and the replay; an invalid p_lim is refused next to the
+control and starts nothing; CSV and PNG downloads; Run with progress to the TLAC curve on the
+exceedance view; Cancel; a killed worker shows as failed; two browser contexts keep their own
+parameters and results."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import Page, expect
+
+from app import ids
+from app.figures.common import export_name
+from app.services import check_params, default_values, params_digest
+
+pytestmark = pytest.mark.browser
+
+#: records the type of every Blob the page turns into a download link (dcc.Download does)
+BLOB_SPY = """
+const orig = URL.createObjectURL.bind(URL);
+window.__blobTypes = [];
+URL.createObjectURL = (obj) => {
+  if (obj && obj.type !== undefined) window.__blobTypes.push(obj.type);
+  return orig(obj);
+};
+"""
+
+
+def _param(name: str) -> str:
+    return "[id='" + json.dumps(ids.param(name), sort_keys=True, separators=(",", ":")) + "']"
+
+
+def _error(name: str) -> str:
+    return "[id='" + json.dumps(ids.param_error(name), sort_keys=True, separators=(",", ":")) + "']"
+
+
+def _data(page: Page, figure: str, js: str = "g.data"):
+    return page.evaluate(f"() => {{ const g = document.querySelector('#{ids.graph(figure)} .js-plotly-plot'); "
+                         f"return g && g.data ? {js} : null; }}")
+
+
+def _wait_figure(page: Page, figure: str, timeout: float = 30_000) -> None:
+    page.wait_for_function(
+        f"() => {{ const g = document.querySelector('#{ids.graph(figure)} .js-plotly-plot'); "
+        f"const c = document.getElementById('{ids.caption(figure)}'); "
+        "return g && g.data && c && c.textContent.length > 0; }", timeout=timeout)
+
+
+@pytest.fixture
+def errors(page: Page):
+    """Console errors and uncaught exceptions of the page; every test ends with none."""
+    found: list[str] = []
+    page.on("console", lambda m: found.append(f"console.{m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: found.append(f"pageerror: {e}"))
+    yield found
+    assert found == []
+
+
+def _open(page: Page, url: str) -> None:
+    page.goto(url)
+    _wait_figure(page, "replay-summary")
+
+
+def _set(page: Page, name: str, value) -> None:
+    box = page.locator(_param(name))
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def _records(cache: Path) -> list[dict]:
+    out = []
+    for p in (cache / "jobs" / "status").glob("*.json"):
+        try:
+            out.append(json.loads(p.read_text()))
+        except (OSError, ValueError):
+            pass
+    return out
+
+
+def _start_run(page: Page) -> None:
+    page.click(f"#{ids.Ids.RUN}")
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_disabled(timeout=10_000)
+
+
+def _wait_done(page: Page, timeout: float = 90_000) -> None:
+    expect(page.locator(f"#{ids.Ids.JOB_OUTCOME}")).to_contain_text("Closed loop done", timeout=timeout)
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
+
+
+def test_every_view_renders_without_console_errors(page: Page, live_app, errors):
+    t0 = time.time()
+    _open(page, live_app.url)
+    assert time.time() - t0 < 30
+    for view, figures in ids.VIEWS.items():
+        page.click(f"#tab-{view}")
+        for figure in figures:
+            _wait_figure(page, figure)
+    expect(page.locator("#kpi-derated-etm")).to_contain_text("%")
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("Closed loop")
+
+
+def test_moving_q_moves_the_threshold_curve_and_the_replay(page: Page, live_app, errors):
+    _open(page, live_app.url)
+    before = _data(page, "replay-summary", "g.data.map(t => Array.from(t.y))")
+    kpi = page.locator("#kpi-derated-ntm").inner_text()
+    thumb = page.locator(f"{_param('quantile')} [role=slider]")
+    thumb.focus()
+    thumb.press("End")  # q = 0.999
+    page.wait_for_function(
+        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
+        "return g && g.data && JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before[0])
+    after = _data(page, "replay-summary", "g.data.map(t => Array.from(t.y))")
+    assert all(b >= a for a, b in zip(before[0], after[0], strict=True))  # the mean threshold rose
+    assert after[2] != before[2]  # the replayed derated time changed
+    expect(page.locator("#kpi-derated-ntm")).not_to_have_text(kpi)
+    page.click("#tab-separation")
+    _wait_figure(page, "separation-scatter")
+    names = _data(page, "separation-scatter", "g.data.map(t => t.name)")
+    assert any("q = 0.999" in (n or "") for n in names)
+
+
+def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_app, errors):
+    _open(page, live_app.url)
+    jobs_before = len(_records(live_app.cache))
+    _set(page, "p_lim", 1.7)
+    expect(page.locator(_error("p_lim"))).to_have_text("p_lim: got 1.7; allowed: a number >= 0.3 and <= 1")
+    page.click(f"#{ids.Ids.RUN}")
+    expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_contain_text("Not started: invalid parameters")
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled()
+    time.sleep(1.0)
+    assert len(_records(live_app.cache)) == jobs_before
+    _set(page, "p_lim", 0.8)
+    expect(page.locator(_error("p_lim"))).to_have_text("")
+
+
+def test_csv_and_png_downloads(page: Page, live_app, errors, tmp_path):
+    page.add_init_script(BLOB_SPY)
+    _open(page, live_app.url)
+    _wait_figure(page, "coherence")
+    digest = params_digest(check_params(default_values()).params)
+    with page.expect_download() as dl:
+        page.click(f"#{ids.card('coherence')} .export-csv")
+    assert dl.value.suggested_filename == export_name("coherence", digest, "csv")
+    csv = Path(dl.value.path()).read_text()
+    assert csv.splitlines()[0].startswith("freq") and len(csv.splitlines()) > 20
+    with page.expect_download(timeout=60_000) as dl:
+        page.click(f"#{ids.card('coherence')} .export-png")
+    assert dl.value.suggested_filename == export_name("coherence", digest, "png")
+    png = Path(dl.value.path()).read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    types = page.evaluate("() => window.__blobTypes")
+    assert "text/csv" in types and "image/png" in types
+    page.hover(f"#{ids.graph('coherence')}")
+    with page.expect_download() as dl:  # the client-side modebar export as well
+        page.click(f"#{ids.graph('coherence')} .modebar-btn[data-title='Download plot as a PNG']")
+    assert Path(dl.value.path()).read_bytes()[:4] == b"\x89PNG"
+    assert dl.value.suggested_filename == export_name("coherence", digest, "png")
+
+
+def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Page, live_app, errors):
+    _open(page, live_app.url)
+    page.click("#tab-exceedance")
+    _wait_figure(page, "exceedance")
+    assert not any("TLAC" in (n or "") for n in _data(page, "exceedance", "g.data.map(t => t.name)"))
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    _start_run(page)
+    expect(page.locator(f"#{ids.Ids.CANCEL}")).to_be_enabled()
+    page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
+    assert page.locator(f"#{ids.Ids.PROGRESS}").get_attribute("max") == "8"
+    _wait_done(page)
+    page.wait_for_function(
+        "() => { const g = document.querySelector('#fig-exceedance .js-plotly-plot'); "
+        "return g && g.data && g.data.some(t => (t.name || '').includes('TLAC')); }", timeout=20_000)
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("stored")
+    _wait_figure(page, "load-change")
+
+
+def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, live_app, errors):
+    _open(page, live_app.url)
+    _set(page, "p_lim", 0.6)
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    _start_run(page)
+    page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
+    page.click(f"#{ids.Ids.CANCEL}")
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=15_000)
+    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text("Cancelled", timeout=10_000)
+    time.sleep(2.5)  # longer than the watch's grace for a dead worker: it stays a cancel
+    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).not_to_contain_text("failed")
+    states = [r["state"] for r in _records(live_app.cache) if r["payload"].get("values", {}).get("p_lim") == 0.6]
+    assert states == ["cancelled"]
+    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
+    thumb = page.locator(f"{_param('quantile')} [role=slider]")
+    thumb.focus()
+    thumb.press("Home")
+    page.wait_for_function(
+        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
+        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+
+
+def test_a_killed_worker_shows_as_failed(page: Page, live_app, errors):
+    _open(page, live_app.url)
+    _set(page, "p_lim", 0.55)
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    _start_run(page)
+    deadline = time.time() + 30
+    while True:
+        running = [r for r in _records(live_app.cache) if r["state"] == "running" and r.get("pid")]
+        if running:
+            break
+        assert time.time() < deadline, "the job never started"
+        time.sleep(0.1)
+    os.kill(running[0]["pid"], signal.SIGKILL)  # what the OOM killer would do
+    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text(
+        "Job failed: the worker process ended without a result", timeout=15_000)
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
+
+
+def test_a_second_browser_context_gets_its_own_results(page: Page, live_app, errors, browser):
+    _open(page, live_app.url)
+    _set(page, "p_lim", 0.85)
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    other = browser.new_context(viewport={"width": 1500, "height": 1000})
+    second = other.new_page()
+    second_errors: list[str] = []
+    second.on("console", lambda m: second_errors.append(m.text) if m.type == "error" else None)
+    try:
+        _open(second, live_app.url)
+        _set(second, "p_lim", 0.65)
+        expect(second.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+        _start_run(page)
+        second.click(f"#{ids.Ids.RUN}")  # one job at a time per app: refused while the first runs
+        expect(second.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_contain_text("already running")
+        _wait_done(page)
+        _start_run(second)
+        _wait_done(second)
+        first_status = page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}").inner_text()
+        second_status = second.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}").inner_text()
+        assert "stored" in first_status and "stored" in second_status
+        setup = [s.split("setup ")[1].split()[0] for s in (first_status, second_status)]
+        assert setup[0] != setup[1]  # each page shows the runs of its own parameters
+        for p in (page, second):
+            p.click("#tab-exceedance")
+            p.wait_for_function(
+                "() => { const g = document.querySelector('#fig-exceedance .js-plotly-plot'); "
+                "return g && g.data && g.data.some(t => (t.name || '').includes('TLAC')); }", timeout=20_000)
+        assert page.locator(_param("p_lim")).input_value() == "0.85"
+        assert second.locator(_param("p_lim")).input_value() == "0.65"
+        page.click("#tab-history")  # both runs (and any earlier ones) are in the History
+        _wait_figure(page, "compare-runs")
+        xs = _data(page, "tradeoff", "Array.from(g._fullData[0].x)")  # decoded (data may hold base64)
+        assert len(xs) >= 2
+        header = _data(page, "compare-runs", "g.data[0].header.values")
+        assert len(header) == 3 and all("setup" in h for h in header[1:])
+    finally:
+        other.close()
+    assert second_errors == []
+
+
+@pytest.fixture
+def empty_app(small_env, tmp_path, start_server):
+    """``tlac app`` on a store without the baseline runs (the turbulence boxes are cached)."""
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for name in ("wind", "tables"):
+        os.symlink(small_env.cache / name, cache / name)
+    return start_server(cache, small_env.set_file, tmp_path / "server.log")
+
+
+def test_first_use_builds_the_baseline_with_a_progress_bar(page: Page, empty_app, errors):
+    page.goto(empty_app)
+    expect(page.locator(f"#{ids.Ids.FIRST_USE}")).to_contain_text("First use", timeout=20_000)
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_disabled(timeout=10_000)  # the build runs as a job
+    page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
+    expect(page.locator(f"#{ids.Ids.JOB_OUTCOME}")).to_contain_text("Baseline runs built", timeout=90_000)
+    _wait_figure(page, "replay-summary")
+    _wait_figure(page, "estimation-timeseries")
+    expect(page.locator(f"#{ids.Ids.FIRST_USE}")).to_have_text("")
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled()
+
+
+def test_a_failing_job_shows_its_error_and_the_app_stays_usable(page: Page, env, fresh_store, tmp_path,
+                                                                start_server, errors):
+    """A job that fails (here: its wall-clock limit of 1 s) is reported in the page by the
+    background callback's on_error; the page keeps working."""
+    url = start_server(fresh_store, env.set_file, tmp_path / "server.log", "--job-timeout", "1")
+    _open(page, url)
+    _set(page, "p_lim", 0.45)
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    page.click(f"#{ids.Ids.RUN}")
+    expect(page.locator(f"#{ids.Ids.JOB_OUTCOME}")).to_contain_text(
+        "Job failed: stopped: the wall-clock limit of 1 s was reached", timeout=60_000)
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
+    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text("Job timeout")
+    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
+    thumb = page.locator(f"{_param('quantile')} [role=slider]")
+    thumb.focus()
+    thumb.press("End")
+    page.wait_for_function(
+        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
+        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
