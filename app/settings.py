@@ -12,8 +12,9 @@ Environment (all optional):
 ``TLAC_APP_SET``           ``reference`` or a case-matrix TOML file
 ``TLAC_APP_MAX_JOBS``      closed-loop jobs running at once in this app (default 1)
 ``TLAC_APP_JOB_TIMEOUT``   wall-clock limit of one job [s] (default 3600)
-``TLAC_APP_JOB_WORKERS``   worker processes of one closed-loop job (default 1: in the job's
-                           own process, progress per time step; more: a process pool)
+``TLAC_APP_JOB_WORKERS``   worker processes of one closed-loop job (default 2, at most the CPU
+                           count: a process pool, progress per batch of 6 cases; 1: in the
+                           job's own process, progress per time step)
 ``TLAC_APP_CELERY_BROKER`` a Redis URL: run jobs on Celery workers instead of forked processes
 ``TLAC_APP_CELERY_BACKEND`` result backend URL (default: the broker URL)
 ``TLAC_APP_WARM_UP``       0: compute nothing ahead at start (default 1: the first view's
@@ -29,6 +30,10 @@ import dataclasses
 import ipaddress
 import os
 from pathlib import Path
+
+#: Worker processes of a closed-loop job: two cores are enough for the reference set in about
+#: half the time of one (the first-use build of the baseline stays within a minute).
+DEFAULT_JOB_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 __all__ = ["AppSettings", "SettingsError", "is_loopback", "UPLOAD_MAX_BYTES"]
 
@@ -77,7 +82,7 @@ class AppSettings:
     debug: bool = False
     max_jobs: int = 1
     job_timeout_s: float = 3600.0
-    job_workers: int = 1
+    job_workers: int = DEFAULT_JOB_WORKERS
     celery_broker: str | None = None
     celery_backend: str | None = None
     secret_key: str | None = None
@@ -112,7 +117,7 @@ class AppSettings:
             case_set=os.environ.get("TLAC_APP_SET") or "reference",
             max_jobs=_int_env("TLAC_APP_MAX_JOBS", 1, 1, 64),
             job_timeout_s=float(_int_env("TLAC_APP_JOB_TIMEOUT", 3600, 1, 7 * 86400)),
-            job_workers=_int_env("TLAC_APP_JOB_WORKERS", 1, 1, 64),
+            job_workers=_int_env("TLAC_APP_JOB_WORKERS", DEFAULT_JOB_WORKERS, 1, 64),
             celery_broker=os.environ.get("TLAC_APP_CELERY_BROKER") or None,
             celery_backend=os.environ.get("TLAC_APP_CELERY_BACKEND") or None,
             secret_key=os.environ.get("TLAC_APP_SECRET_KEY") or None,

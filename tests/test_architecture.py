@@ -96,3 +96,23 @@ def test_checker_catches_violations(tmp_path):
     names = [n for _, n in imports_of(src)]
     assert names == ["dash", "tlac_core.analysis"]
     assert layer_of("tlac_core.analysis.exceedance") > layer_of("tlac_core.wind.mann")
+
+
+APP_DOORS = ("app.services", "app.cli")  # the app's only doors to tlac_core
+FIGURE_IMPORTS = ("tlac_core.analysis", "tlac_core.schema", "tlac_core.control.tlac")  # result types, units
+
+
+@pytest.mark.parametrize("path", [p for p in SOURCES if module_name(p).startswith("app")],
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_app_reaches_tlac_core_only_through_its_services(path):
+    """Views, layout, jobs and main never import tlac_core; figure builders only its result
+    types and units (no store, simulation or maths); services and the CLI are the doors."""
+    mod = module_name(path)
+    if any(mod == d or mod.startswith(d + ".") for d in APP_DOORS):
+        return
+    allowed = FIGURE_IMPORTS if mod.startswith("app.figures") else ()
+    bad = [f"line {line}: {name}" for line, name in imports_of(path)
+           if name.split(".")[0] == "tlac_core" and not any(name == a or name.startswith(a + ".") for a in allowed)]
+    assert bad == []
+    if mod.startswith("app.figures"):
+        assert not [n for _, n in imports_of(path) if n.split(".")[0] == "dash"], "figure builders import no Dash"

@@ -194,7 +194,7 @@ class Services:
         in :meth:`run_closed_loop`."""
         with _executor(workers) as ex:
             _, summary = ensure_runs(self.store, self.setup, self.cases, progress=progress, executor=ex,
-                                     cache_dir=self.cache_dir)
+                                     cache_dir=self.cache_dir, batch_size=6 if workers > 1 else 18)
         self._one.clear()
         return summary.as_dict()
 
@@ -254,8 +254,12 @@ class Services:
     # ------------------------------------------------------------------ closed loop
     def prepared(self, params: TlacParams):
         """The TLAC setup of ``params`` on this baseline (PreparedTlac; names the stored runs)."""
-        return self._prepared.get(params_key(params), lambda: prepare_tlac(params, self.setup, self.baseline(),
-                                                                     cutoff=self.auto_cutoff()))
+        def compute():
+            f_c = self.cutoff_of(params)
+            return prepare_tlac(params, self.setup, self.baseline(), cutoff=f_c,
+                                statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl))
+
+        return self._prepared.get(params_key(params), compute)
 
     def setup_digest(self, params: TlacParams) -> str:
         return self._digests.get(params_key(params), lambda: self.prepared(params).setup.digest)
@@ -282,7 +286,7 @@ class Services:
         per finished batch of cases)."""
         with _executor(workers) as ex:
             run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
-                           cache_dir=self.cache_dir)
+                           cache_dir=self.cache_dir, batch_size=6 if workers > 1 else None)
         s = run.tlac_summary
         return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
                 "from_store": s.from_store, "wall_s": s.wall_s}

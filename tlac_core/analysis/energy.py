@@ -137,12 +137,13 @@ def energy_loss(baseline: RunData, tlac: RunData) -> EnergyLoss:
 
 def wind_speed_bins(wind_speeds: Sequence[float]) -> np.ndarray:
     """Bin edges [m/s] around sorted unique speeds: midpoints between neighbours, and half the
-    neighbouring spacing beyond the ends (width = spacing, centred, for evenly spaced speeds).
-    The lowest edge is clipped at 0."""
+    neighbouring spacing beyond the ends (width = spacing, centred, for evenly spaced speeds); a
+    single speed gets a bin of 2 m/s. The lowest edge is clipped at 0."""
     v = np.unique(np.round(np.asarray(wind_speeds, float), 6))
-    if v.size < 2 or not np.all(np.isfinite(v)) or v[0] < 0:
-        raise ConfigError("wind_speeds", v.tolist(),
-                          "at least two distinct speeds >= 0 m/s (or explicit bin_edges)")
+    if v.size < 1 or not np.all(np.isfinite(v)) or v[0] < 0:
+        raise ConfigError("wind_speeds", v.tolist(), "at least one speed >= 0 m/s (or explicit bin_edges)")
+    if v.size == 1:
+        return np.array([max(0.0, v[0] - 1.0), v[0] + 1.0])
     mid = 0.5 * (v[1:] + v[:-1])
     return np.concatenate([[max(0.0, v[0] - (mid[0] - v[0]))], mid, [v[-1] + (v[-1] - mid[-1])]])
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from tlac_core.analysis.detector import DetectorStatistics, detector_statistics
 from tlac_core.analysis.runs import RunData
+from tlac_core.control import filters
 from tlac_core.control.tlac import ThresholdTable, TlacParams, combine_setpoints, hold_long, long_mode_update
 
 __all__ = ["ReplayResult", "replay"]
@@ -39,16 +40,6 @@ class ReplayResult:
     elapsed_s: float  #: wall time of the replay [s]
 
 
-def _rate_limit(demand: np.ndarray, rate: float, dt: float) -> np.ndarray:
-    out = np.empty_like(demand)
-    y = np.ones(demand.shape[0])
-    step = rate * dt
-    for k in range(demand.shape[1]):
-        y = y + np.clip(demand[:, k] - y, -step, step)
-        out[:, k] = y
-    return out
-
-
 def replay(runs: RunData, params: TlacParams, thresholds: ThresholdTable, cutoff: float,
            rated_power: float, statistics: DetectorStatistics | None = None) -> ReplayResult:
     """Run the detector on ``runs`` (baseline, with estimator channels); ``rated_power`` [W]."""
@@ -65,7 +56,7 @@ def replay(runs: RunData, params: TlacParams, thresholds: ThresholdTable, cutoff
                                   params.long_hysteresis)
             long_on[:, k] = on
         demand = hold_long(params, demand, long_on, st.u_f)
-    psp = _rate_limit(demand, params.rate_limit, runs.dt)
+    psp = filters.rate_limited(demand, params.rate_limit * runs.dt)
     after = runs.time[None, :] >= runs.cases["transient"].to_numpy(float)[:, None]
     derated = (psp < 1.0 - 1e-9) & after
     first = np.where(derated.any(axis=1), runs.time[np.argmax(derated, axis=1)], np.nan)

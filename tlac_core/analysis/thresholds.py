@@ -4,7 +4,7 @@ On the stored estimator signals of baseline runs: the detector statistics of
 :mod:`tlac_core.analysis.detector` (supervisor filters, running buffers of T_BS and T_BL), every
 sample after the case's transient with a full buffer, binned by the filtered estimated wind
 speed (bins centred on the set's mean wind speeds, edges half-way between them, the outer bins
-as wide as their neighbour spacing), then the q-quantile per bin (numpy's linear quantile) over
+as wide as their neighbour spacing, as for the energy tallies), then the q-quantile per bin (numpy's linear quantile) over
 the chosen population (all cases, or NTM only). Between bin centres the supervisor interpolates
 linearly; beyond them it holds the end values.
 """
@@ -16,20 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from tlac_core.analysis.detector import DetectorStatistics, detector_statistics
+from tlac_core.analysis.energy import wind_speed_bins
 from tlac_core.analysis.runs import RunData
 from tlac_core.control.tlac import ThresholdTable, TlacParams
 from tlac_core.schema import ConfigError
 
-__all__ = ["ThresholdResult", "compute_thresholds", "bin_edges"]
-
-
-def bin_edges(centres: np.ndarray) -> np.ndarray:
-    """Edges around sorted bin centres (half-way between, outer bins mirrored)."""
-    c = np.asarray(centres, float)
-    if c.size == 1:
-        return np.array([c[0] - 1.0, c[0] + 1.0])
-    mid = 0.5 * (c[1:] + c[:-1])
-    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+__all__ = ["ThresholdResult", "compute_thresholds"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,7 +42,7 @@ def compute_thresholds(runs: RunData, params: TlacParams, cutoff: float,
     if not pop.any():
         raise ConfigError("population", params.population, "a population with at least one case in the runs")
     centres = np.unique(runs.cases["wind_speed"].to_numpy(float))
-    edges = bin_edges(centres)
+    edges = wind_speed_bins(centres)
     after = runs.time[None, :] >= runs.cases["transient"].to_numpy(float)[:, None]
     out, counts = {}, {}
     for name, x, ready in (("mean", st.mean, st.short_ready), ("std", st.std, st.short_ready),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "notch",
     "LowPass1",
     "RateLimiter",
+    "rate_limited",
     "RunningWindow",
     "window_statistics",
 ]
@@ -113,6 +115,24 @@ class RateLimiter:
     def step(self, x: np.ndarray) -> np.ndarray:
         self.y = self.y + np.clip(x - self.y, -self.max_step, self.max_step)
         return self.y
+
+
+def rate_limited(demand: np.ndarray, max_step: float, start: float = 1.0) -> np.ndarray:
+    """Offline twin of :class:`RateLimiter` along the last axis of ``demand`` (n, n_t): each
+    sample moves at most ``max_step`` from the previous output, starting from ``start``."""
+    d = np.ascontiguousarray(np.atleast_2d(np.asarray(demand, float)))
+    out = np.empty_like(d)
+    _rate_limited(d, float(max_step), float(start), out)
+    return out.reshape(np.shape(demand))
+
+
+@numba.njit(cache=True, nogil=True)
+def _rate_limited(d, step, start, out):  # sequential by nature: compiled
+    for c in range(d.shape[0]):
+        y = start
+        for k in range(d.shape[1]):
+            y += min(max(d[c, k] - y, -step), step)
+            out[c, k] = y
 
 
 class RunningWindow:

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from tlac_core.analysis.runs import RunData
 from tlac_core.config import Case
 from tlac_core.schema import ConfigError
-from tlac_core.simulation.runner import RunSummary, run_cases
+from tlac_core.simulation.runner import DEFAULT_BATCH, RunSummary, run_cases
 from tlac_core.simulation.setup import Setup
 
 __all__ = ["case_row", "load_runs", "ensure_runs", "missing_cases"]
@@ -41,7 +41,9 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
 
 
 def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, progress=None,
-                cache_dir=None) -> tuple[RunData, RunSummary]:
-    """Run the missing cases, then load all of them."""
-    summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir)
+                cache_dir=None, time_limit: float | None = None,
+                batch_size: int = DEFAULT_BATCH) -> tuple[RunData, RunSummary]:
+    """Run the missing cases (within ``time_limit`` [s]), then load all of them."""
+    summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir,
+                        time_limit=time_limit, batch_size=batch_size)
     return load_runs(store, setup, cases), summary

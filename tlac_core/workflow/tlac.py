@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 
 from tlac_core.analysis.coherence import estimation_coherence
 from tlac_core.analysis.runs import RunData
@@ -35,11 +36,12 @@ class PreparedTlac:
 
 
 def prepare_tlac(params: TlacParams, baseline_setup: Setup, baseline: RunData,
-                 cutoff: float | None = None) -> PreparedTlac:
+                 cutoff: float | None = None, statistics=None) -> PreparedTlac:
     """Cut-off (the params', else ``cutoff``, else from the coherence) and thresholds from the
-    baseline runs, and the TLAC setup built on ``baseline_setup``."""
+    baseline runs, and the TLAC setup built on ``baseline_setup``. ``statistics`` (the detector
+    statistics of these runs for the resolved cut-off and buffers) saves recomputing them."""
     f_c = params.cutoff or cutoff or auto_cutoff(baseline)
-    thr = compute_thresholds(baseline, params, f_c)
+    thr = compute_thresholds(baseline, params, f_c, statistics=statistics)
     base = {f.name: getattr(baseline_setup, f.name) for f in dataclasses.fields(Setup)}
     base["strategy"] = params.strategy
     setup = TlacSetup(**base, tlac=params, thresholds=thr.table, cutoff=f_c)
@@ -59,11 +61,13 @@ class TlacRun:
 
 
 def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executor=None, progress=None,
-             closed_loop: bool = True, cache_dir=None) -> TlacRun:
+             closed_loop: bool = True, cache_dir=None, time_limit: float | None = None,
+             batch_size: int | None = None) -> TlacRun:
     """Make sure the baseline runs exist, prepare the supervisor from them, replay it, and (with
     ``closed_loop``) run the cases with TLAC in the loop. ``progress(done, total)`` counts cases
-    over both phases."""
+    over both phases; ``batch_size`` cases per task (smaller: finer progress on a pool)."""
     from tlac_core.analysis.replay import replay
+    from tlac_core.simulation.runner import DEFAULT_BATCH
     from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases
 
     n = len(cases)
@@ -75,8 +79,14 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
             return None
         return lambda done, _n: progress(already + done - (n - todo), total)
 
+    started = time.perf_counter()
+
+    def left():
+        return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 1e-3)
+
     baseline, base_summary = ensure_runs(store, baseline_setup, cases, executor=executor, cache_dir=cache_dir,
-                              progress=phase(0, todo_base, todo_base + (n if closed_loop else 0)))
+                                         progress=phase(0, todo_base, todo_base + (n if closed_loop else 0)),
+                                         time_limit=left(), batch_size=batch_size or DEFAULT_BATCH)
     prepared = prepare_tlac(params, baseline_setup, baseline)
     rep = replay(baseline, params, prepared.setup.thresholds, prepared.cutoff,
                  baseline_setup.turbine.generator.rated_power, statistics=prepared.thresholds.statistics)
@@ -84,7 +94,8 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     if closed_loop:
         todo_tlac = len(missing_cases(store, prepared.setup, cases))
         tlac, tlac_summary = ensure_runs(store, prepared.setup, cases, executor=executor, cache_dir=cache_dir,
-                              progress=phase(todo_base, todo_tlac, todo_base + todo_tlac))
+                                         progress=phase(todo_base, todo_tlac, todo_base + todo_tlac),
+                                         time_limit=left(), batch_size=batch_size or DEFAULT_BATCH)
     elif not missing_cases(store, prepared.setup, cases):
         tlac = load_runs(store, prepared.setup, cases)
     return TlacRun(baseline, prepared, tlac, rep, base_summary, tlac_summary)

@@ -7,7 +7,8 @@ import pytest
 from tlac_core.analysis.detector import detector_statistics
 from tlac_core.analysis.replay import replay
 from tlac_core.analysis.runs import RunData
-from tlac_core.analysis.thresholds import bin_edges, compute_thresholds
+from tlac_core.analysis.energy import wind_speed_bins
+from tlac_core.analysis.thresholds import compute_thresholds
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError
 
@@ -48,7 +49,8 @@ def test_quantile_per_bin_is_right():
 
 
 def test_bin_edges_and_empty_selection():
-    np.testing.assert_allclose(bin_edges(np.array([10.0, 12.0, 14.0])), [9.0, 11.0, 13.0, 15.0])
+    np.testing.assert_allclose(wind_speed_bins(np.array([10.0, 12.0, 14.0])), [9.0, 11.0, 13.0, 15.0])
+    np.testing.assert_allclose(wind_speed_bins([12.0]), [11.0, 13.0])
     runs = _runs([0.02], [12.0], ["ETM"])
     with pytest.raises(ConfigError, match="population"):
         compute_thresholds(runs, TlacParams(population="ntm", t_bs=30.0, t_bl=100.0), cutoff=0.1)
