@@ -5,9 +5,9 @@ import pandas as pd
 import pytest
 
 from tlac_core.analysis.detector import detector_statistics
+from tlac_core.analysis.energy import wind_speed_bins
 from tlac_core.analysis.replay import replay
 from tlac_core.analysis.runs import RunData
-from tlac_core.analysis.energy import wind_speed_bins
 from tlac_core.analysis.thresholds import compute_thresholds
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError
