@@ -5,8 +5,8 @@ On the stored estimator signals of baseline runs: the detector statistics of
 sample after the case's transient with a full buffer, binned by the filtered estimated wind
 speed (bins centred on the set's mean wind speeds, edges half-way between them, the outer bins
 as wide as their neighbour spacing, as for the energy tallies), then the q-quantile per bin
-(numpy's linear quantile) over the chosen population (all cases, or NTM only). Between bin centres the supervisor interpolates
-linearly; beyond them it holds the end values.
+(numpy's linear quantile) over the chosen population (all cases, or NTM only). Between bin
+centres the supervisor interpolates linearly; beyond them it holds the end values.
 """
 
 from __future__ import annotations
