@@ -5,6 +5,6 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e .
+.venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[export]"
 if [ "$#" -eq 0 ]; then set -- app; fi
 exec .venv/bin/tlac "$@"

@@ -46,7 +46,7 @@ from tlac_core.schema import ConfigError, from_dict, to_dict
 from tlac_core.simulation.cases import resolve_case_set
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store, StoreError
-from tlac_core.workflow.reports import tlac_report
+from tlac_core.workflow.reports import report_row, tlac_report
 from tlac_core.workflow.runs import ensure_runs, load_runs
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
 
@@ -371,12 +371,7 @@ class Services:
                 row["note"] = str(err)
                 rows.append(row)
                 continue
-            for load, changes in rep["load_change_pct"].items():
-                for p, v in changes.items():
-                    row[f"{load}_{p}_pct"] = v
-            row["tower_fa_reduction_pct"] = -(rep["load_change_pct"]["tower_fa"].get("p0.01") or 0.0)
-            row.update({f"energy_loss_{k}_pct": v for k, v in rep["energy_loss_pct"].items()})
-            row.update({f"derated_{k}": v for k, v in rep["derated_fraction"].items()})
+            row.update(report_row(rep))
             rows.append(row)
         if not rows:
             return pd.DataFrame()

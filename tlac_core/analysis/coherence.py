@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.segments import _finite, post_transient_start
@@ -102,6 +101,7 @@ def estimation_coherence(runs: RunData, nperseg: int = 1024,
                          level: float = 0.5) -> CoherenceResult:
     """Coherence of each (actual, estimate) channel pair over the post-transient part of every
     case, per case and for the whole set (see the module docstring for the averaging)."""
+    from scipy import signal  # deferred: importing scipy.signal costs the app ~0.8 s of start-up
     level = _check_level(level)
     pairs = tuple((str(a), str(e)) for a, e in pairs)
     if not pairs:

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from tlac_core.analysis.runs import RunData
 from tlac_core.control import filters
@@ -25,6 +24,7 @@ ESTIMATES = ("est_u_eff", "est_delta_v", "est_delta_h")
 
 def lowpass_like_supervisor(x: np.ndarray, cutoff: float, dt: float) -> np.ndarray:
     """The supervisor's low-pass along the last axis, from steady state at the first sample."""
+    from scipy import signal  # deferred: importing scipy.signal costs the app ~0.8 s of start-up
     f = filters.lowpass2(cutoff, FILTER_DAMPING, dt)
     b = np.array([f.b0, f.b1, f.b2])
     a = np.array([1.0, f.a1, f.a2])

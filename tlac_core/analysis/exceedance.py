@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.segments import segment_table
@@ -151,6 +150,7 @@ def plotting_positions(n: int, method: str = "weibull") -> np.ndarray:
 
 
 def _isf(distribution: str, p: np.ndarray, params: tuple[float, ...]):
+    from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
     dist = stats.gumbel_r if distribution == "gumbel" else stats.genextreme
     out = dist.isf(p, *params)
     return float(out) if np.ndim(out) == 0 else out
@@ -165,6 +165,7 @@ def _check_sample(values) -> np.ndarray:
 
 def fit_extremes(values, distribution: str = "gumbel") -> tuple[float, ...]:
     """Maximum-likelihood fit: gumbel -> (loc, scale); gev -> (c, loc, scale) (scipy's c)."""
+    from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
     _choice("distribution", distribution, DISTRIBUTIONS)
     x = _check_sample(values)
     mu, sd = float(x.mean()), float(x.std())

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.segments import segment_table
@@ -53,6 +52,7 @@ class SeparationResult:
 def roc_auc(ntm, etm) -> float:
     """``P(X_ETM > X_NTM)`` with ties counted half; NaN values are dropped; NaN if a class is
     empty."""
+    from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
     x_ntm = np.asarray(ntm, float).ravel()
     x_etm = np.asarray(etm, float).ravel()
     x_ntm, x_etm = x_ntm[~np.isnan(x_ntm)], x_etm[~np.isnan(x_etm)]
@@ -64,6 +64,7 @@ def roc_auc(ntm, etm) -> float:
 
 
 def _p_value(ntm: np.ndarray, etm: np.ndarray) -> float:
+    from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
     if ntm.size == 0 or etm.size == 0 or np.ptp(np.concatenate([ntm, etm])) == 0:
         return float("nan")
     return float(stats.mannwhitneyu(etm, ntm, alternative="two-sided").pvalue)

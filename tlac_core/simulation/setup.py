@@ -6,6 +6,8 @@ store key of every case it runs, so a change to any of it gives new keys.
 
 from __future__ import annotations
 
+import copy
+import functools
 import hashlib
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,7 +31,7 @@ from tlac_core.turbine.model import TurbineModel
 __all__ = ["MODEL_VERSION", "Setup", "default_setup"]
 
 #: Bump when a change to the physics or the controllers changes results of unchanged inputs.
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -69,7 +71,15 @@ class Setup:
                 BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
 
     def descriptor(self) -> dict[str, Any]:
-        """Canonical description (SI) of everything here, for store keys and metadata."""
+        """Canonical description (SI) of everything here, for store keys and metadata (a fresh
+        copy of the cached :meth:`_descriptor`)."""
+        return copy.deepcopy(self._descriptor)
+
+    @functools.cached_property
+    def _descriptor(self) -> dict[str, Any]:
+        return self._describe()
+
+    def _describe(self) -> dict[str, Any]:
         return {
             "turbine": self.turbine.digest,
             "turbine_name": self.turbine.name,
@@ -84,7 +94,7 @@ class Setup:
             "model_version": MODEL_VERSION,
         }
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
         """Short hash of :meth:`descriptor` (names a parameter set in file names and tables)."""
         return hashlib.sha256(canonical_json(self.descriptor()).encode()).hexdigest()[:12]

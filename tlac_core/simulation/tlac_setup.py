@@ -47,8 +47,8 @@ class TlacSetup(Setup):
                 TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
                 BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
 
-    def descriptor(self) -> dict[str, Any]:
-        d = super().descriptor()
+    def _describe(self) -> dict[str, Any]:
+        d = super()._describe()
         d.update(tlac=to_dict(self.tlac, edge=False), thresholds=to_dict(self.thresholds, edge=False),
                  cutoff=self.cutoff)
         return d

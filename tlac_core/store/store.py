@@ -53,7 +53,8 @@ class Store:
     """A content-addressed store of results under ``root`` (default: the project cache dir).
 
     ``readonly=None`` detects whether ``root`` is writable; ``True`` never writes (not even the
-    tmp sweep or manifest repairs). ``compress`` deflates payloads. Leftovers in ``tmp/`` older
+    tmp sweep or manifest repairs). ``compress`` deflates payloads (off by default: float32
+    turbine channels shrink by ~15 % only, and inflating them dominated the load time). Leftovers in ``tmp/`` older
     than ``tmp_max_age`` seconds (from killed writers) are removed when the store is opened.
     Raises :class:`StoreFormatError` for a directory holding an unknown store format.
     """
@@ -63,7 +64,7 @@ class Store:
         root: str | os.PathLike | None = None,
         *,
         readonly: bool | None = None,
-        compress: bool = True,
+        compress: bool = False,
         tmp_max_age: float = 600.0,
     ):
         self.root = resolve_cache_dir(root).absolute()

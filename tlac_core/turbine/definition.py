@@ -7,6 +7,7 @@ public reference figures; any file of the same format can be used instead
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -206,9 +207,10 @@ class TurbineDefinition(Params):
         """2 x tip radius [m]."""
         return 2.0 * self.tip_radius
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
-        """sha256 of the canonical TOML text: identifies the turbine in cache and store keys."""
+        """sha256 of the canonical TOML text: identifies the turbine in cache and store keys
+        (computed once per object: the definition is frozen)."""
         return hashlib.sha256(dump_toml(self).encode()).hexdigest()
 
 

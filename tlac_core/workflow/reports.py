@@ -13,7 +13,7 @@ from tlac_core.analysis.exceedance import compare, extremes
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.separation import separation
 
-__all__ = ["estimation_report", "tlac_report", "LOAD_NAMES", "derated_fractions"]
+__all__ = ["estimation_report", "tlac_report", "report_row", "LOAD_NAMES", "derated_fractions"]
 
 #: report name -> extremes channel of tlac_core.analysis.exceedance
 LOAD_NAMES = {"tower_fa": "tower_base_fa", "blade_flap": "blade_root_moop", "shaft": "shaft_resultant"}
@@ -79,3 +79,14 @@ def tlac_report(baseline: RunData, tlac: RunData, turbine_class: str = "I", repl
         "derated_fraction": derated_fractions(tlac),
         "replay_s": _num(replay_s),
     }
+
+
+def report_row(report: dict) -> dict:
+    """A :func:`tlac_report` flattened into one trade-off-table row: ``<load>_p<prob>_pct``,
+    ``tower_fa_reduction_pct`` (at p = 0.01, positive when TLAC lowers it), ``energy_loss_<dlc>_pct``
+    and ``derated_<dlc>``."""
+    row = {f"{load}_{p}_pct": v for load, changes in report["load_change_pct"].items() for p, v in changes.items()}
+    row["tower_fa_reduction_pct"] = -(report["load_change_pct"]["tower_fa"].get("p0.01") or 0.0)
+    row.update({f"energy_loss_{k}_pct": v for k, v in report["energy_loss_pct"].items()})
+    row.update({f"derated_{k}": v for k, v in report["derated_fraction"].items()})
+    return row

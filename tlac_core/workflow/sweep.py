@@ -12,7 +12,7 @@ from tlac_core.analysis.sweep import tradeoff_table
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError, field_specs, from_dict, to_dict
 from tlac_core.simulation.setup import Setup
-from tlac_core.workflow.reports import tlac_report
+from tlac_core.workflow.reports import report_row, tlac_report
 from tlac_core.workflow.tlac import run_tlac
 
 __all__ = ["load_grid", "sweep", "MAX_GRID"]
@@ -65,12 +65,6 @@ def sweep(store, grid: list[TlacParams], cases, baseline_setup: Setup, *, execut
                 progress(i + done / max(total, 1), len(grid))
         run = run_tlac(store, params, cases, baseline_setup, executor=executor, progress=step, cache_dir=cache_dir)
         rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s)
-        row = {**to_dict(params), "setup": run.prepared.setup.digest, "cutoff_hz": run.prepared.cutoff}
-        for load, changes in rep["load_change_pct"].items():
-            for p, v in changes.items():
-                row[f"{load}_{p}_pct"] = v
-        row["tower_fa_reduction_pct"] = -(rep["load_change_pct"]["tower_fa"].get("p0.01") or 0.0)
-        row.update({f"energy_loss_{k}_pct": v for k, v in rep["energy_loss_pct"].items()})
-        row.update({f"derated_{k}": v for k, v in rep["derated_fraction"].items()})
-        rows.append(row)
+        rows.append({**to_dict(params), "setup": run.prepared.setup.digest, "cutoff_hz": run.prepared.cutoff,
+                     **report_row(rep)})
     return tradeoff_table(rows)
