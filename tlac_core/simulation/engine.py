@@ -30,7 +30,7 @@ from tlac_core.config import SimulationConfig
 from tlac_core.control.stage import Signals, Stage
 from tlac_core.simulation.result import ACTUAL_WIND_CHANNELS, SimulationResult
 from tlac_core.turbine.model import TurbineModel
-from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS, Channel
+from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS, WRAPPED_CHANNELS, Channel
 from tlac_core.wind.field import WindField
 from tlac_core.wind.rotor_average import rotor_average
 
@@ -41,28 +41,45 @@ Progress = Callable[[int, int], None]
 
 
 class Recorder:
-    """Triangular-kernel decimation of per-step samples onto an output grid (see module doc)."""
+    """Triangular-kernel decimation of per-step samples onto an output grid (see module doc).
+
+    The first and last output times have only half a kernel; there the sample taken exactly at
+    the output time is stored instead of a one-sided (shifted) average.
+    """
 
     def __init__(self, names: Sequence[str], n_cases: int, n_out: int, decimation: int):
         self.names = list(names)
         self.d = int(decimation)
         self.acc = np.zeros((n_out, len(self.names), n_cases))
         self.weight = np.zeros(n_out)
+        self.edges: dict[int, np.ndarray] = {}
 
     def add(self, step: int, values: np.ndarray) -> None:
         """Add the samples ``values`` (n_names, n_cases) taken at integration step ``step``."""
         k, j = divmod(step, self.d)
+        n_out = self.acc.shape[0]
+        if j == 0 and k in (0, n_out - 1):
+            self.edges[k] = np.array(values, dtype=float)
         w_next = j / self.d
-        if k < self.acc.shape[0]:
+        if k < n_out:
             self.acc[k] += (1.0 - w_next) * values
             self.weight[k] += 1.0 - w_next
-        if w_next > 0 and k + 1 < self.acc.shape[0]:
+        if w_next > 0 and k + 1 < n_out:
             self.acc[k + 1] += w_next * values
             self.weight[k + 1] += w_next
 
     def result(self) -> dict[str, np.ndarray]:
+        """Decimated channels (n_cases, n_out) as float32; angles wrapped to [0, 2 pi) after the
+        averaging (averaging wrapped angles across the wrap would be wrong)."""
         out = self.acc / np.maximum(self.weight, 1e-12)[:, None, None]
-        return {name: np.ascontiguousarray(out[:, i, :].T, dtype=np.float32) for i, name in enumerate(self.names)}
+        if self.d > 1:
+            for k, values in self.edges.items():
+                out[k] = values
+        res = {name: np.ascontiguousarray(out[:, i, :].T) for i, name in enumerate(self.names)}
+        for name in WRAPPED_CHANNELS:
+            if name in res:
+                res[name] = np.mod(res[name], 2.0 * np.pi)
+        return {name: v.astype(np.float32) for name, v in res.items()}
 
 
 def _torque_lag(q0: np.ndarray, q_ref: np.ndarray, tau: float, dt: float) -> np.ndarray:

@@ -288,7 +288,7 @@ def _channels_kernel(x, sums, acc_f, cases, lp, out):
         m_mb2 = m_hub[2] + arm[0] * force[1] - arm[1] * force[0]
         yaw = st * m_mb0 + ct * m_mb2  # about the shaft-frame z axis (sin tilt, 0, cos tilt)
         q_gen = cases[c, 5]
-        out[0, c] = x[c, 0] % (2.0 * math.pi)
+        out[0, c] = x[c, 0]  # unwrapped: the recorder averages samples (see sensors.CHANNELS)
         out[1, c] = omega
         out[2, c] = omega * gear
         out[3, c] = x[c, 10]

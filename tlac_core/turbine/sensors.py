@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-__all__ = ["Channel", "CHANNELS", "BLADE_CHANNELS", "channel_names"]
+__all__ = ["Channel", "CHANNELS", "BLADE_CHANNELS", "WRAPPED_CHANNELS", "channel_names"]
 
 
 class Channel(NamedTuple):
@@ -29,7 +29,8 @@ BLADE_CHANNELS: dict[str, Channel] = {
 }
 
 CHANNELS: dict[str, Channel] = {
-    "azimuth": Channel("rad", "rotor azimuth, 0 with blade 1 up, increasing clockwise seen from upwind (wrapped)"),
+    "azimuth": Channel("rad", "rotor azimuth, 0 with blade 1 up, increasing clockwise seen from upwind (stored "
+                       "wrapped to [0, 2 pi))"),
     "rotor_speed": Channel("rad/s", "rotor (low-speed shaft) speed, positive clockwise seen from upwind"),
     "generator_speed": Channel("rad/s", "generator (high-speed shaft) speed"),
     "pitch": Channel("rad", "collective blade pitch, positive towards feather"),
@@ -54,6 +55,10 @@ CHANNELS: dict[str, Channel] = {
     ),
     "shaft_resultant": Channel("N m", "resultant of shaft_tilt and shaft_yaw (>= 0)"),
 }
+
+
+#: Angle channels: the model gives them unwrapped, the recorder wraps them after decimation.
+WRAPPED_CHANNELS = ("azimuth",)
 
 
 def channel_names(n_blades: int = 3) -> list[str]:

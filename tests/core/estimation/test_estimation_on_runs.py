@@ -31,6 +31,19 @@ def test_u_eff_coherence_at_0_02_hz_above_0_8(runs):
         assert float(np.interp(0.02, coh.freq[1:], coh.coherence[name][1:])) > 0.6
 
 
+def test_offline_estimator_reproduces_the_online_estimates(runs):
+    """The estimator run offline over the stored 10 Hz channels follows the online (20 Hz) one."""
+    from tlac_core.estimation.estimator import estimate_offline
+
+    setup = default_setup()
+    tables = setup.estimator_tables(setup.model())
+    off = estimate_offline(tables, setup.estimator, dict(runs.channels), runs.dt)
+    after = runs.time >= 100.0
+    for name, tol in (("est_u_eff", 0.05), ("est_delta_v", 0.002), ("est_delta_h", 0.002)):
+        diff = off[name][:, after] - runs[name][:, after]
+        assert np.sqrt(np.mean(diff**2)) < tol, name
+
+
 def test_estimation_report_shape(runs):
     rep = estimation_report(runs)
     assert set(rep) == {"coherence_crossing_hz", "error", "separation_auc"}

@@ -43,6 +43,11 @@ def test_etm_14_mps_700_s_is_robust_and_deterministic(tmp_path, setup):
     for name in ea.names:
         assert np.array_equal(ea[name], eb[name]), name
     assert ea.record["payload"]["sha256"] == eb.record["payload"]["sha256"]
+    # the stored azimuth is wrapped after decimation: every step advances by Omega dt
+    az = ea["azimuth"].astype(float)
+    assert np.all((az >= 0) & (az < 2 * np.pi))
+    step = np.mod(np.diff(az), 2 * np.pi)
+    np.testing.assert_allclose(step, 0.5 * (omega[1:] + omega[:-1]) * 0.1, atol=2e-3)
     # the stored channels carry units and signs
     assert "downwind" in ea.meta["units"]["tower_base_fa"][1]
 
@@ -93,3 +98,16 @@ def test_stored_cases_are_not_recomputed_and_batching_does_not_change_numbers(tm
     for a, b in zip(_channels(store, again.keys), _channels(other, together.keys), strict=True):
         for name in a:
             assert np.array_equal(a[name], b[name]), name
+
+
+def test_recorder_kernel_is_centred_and_the_edges_are_exact():
+    """Triangular decimation by 2 of a ramp returns the ramp at the output times (zero phase),
+    the edge outputs are the exact samples, and a constant stays constant."""
+    from tlac_core.simulation.engine import Recorder
+
+    rec = Recorder(["ramp", "one"], 1, 6, 2)
+    for step in range(11):  # output times 0..5 at steps 0, 2, ..., 10
+        rec.add(step, np.array([[0.05 * step], [1.0]]))
+    out = rec.result()
+    np.testing.assert_allclose(out["ramp"][0], 0.1 * np.arange(6), rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(out["one"][0], 1.0)

@@ -7,7 +7,7 @@ from tlac_core.config import BoxConfig, Case
 from tlac_core.control.tlac import TlacParams
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store
-from tlac_core.workflow.reports import derated_fractions
+from tlac_core.workflow.reports import derated_fractions, tlac_report
 from tlac_core.workflow.tlac import run_tlac
 
 pytestmark = pytest.mark.slow
@@ -48,3 +48,9 @@ def test_default_tlac_lowers_the_etm_14_tower_extreme(tmp_path):
           f"derated NTM {fractions['ntm']:.3f}, ETM {fractions['etm']:.3f}")
     assert tlac_max < base_max
     assert fractions["etm"] > fractions["ntm"]
+    rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s)  # the `tlac report --json` object
+    assert set(rep) == {"load_change_pct", "energy_loss_pct", "derated_fraction", "replay_s"}
+    assert set(rep["load_change_pct"]) == {"tower_fa", "blade_flap", "shaft"}
+    assert all(set(v) == {"p0.1", "p0.01"} for v in rep["load_change_pct"].values())
+    assert set(rep["energy_loss_pct"]) == {"ntm", "etm", "aep"} and rep["energy_loss_pct"]["etm"] > 0
+    assert rep["replay_s"] < 0.3
