@@ -1,4 +1,5 @@
-"""Shared test helpers: deterministic inflow fields and a plain RK4 integrator of the model."""
+"""Shared test helpers: deterministic inflow fields, a plain RK4 integrator of the model, and
+stopping a server with every process it started."""
 
 from __future__ import annotations
 
@@ -56,3 +57,27 @@ def uniform_inflow(model: TurbineModel, u, v=0.0, w=0.0):
 
 
 L = StateLayout
+
+
+def stop_process_tree(proc) -> None:
+    """Terminate ``proc`` (a subprocess.Popen) and kill every process it started (background
+    jobs, the image renderer)."""
+    import subprocess
+
+    import psutil
+
+    try:
+        kids = psutil.Process(proc.pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        kids = []
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+    for k in kids:
+        try:
+            k.kill()
+        except psutil.NoSuchProcess:
+            pass

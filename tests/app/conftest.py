@@ -20,9 +20,9 @@ import urllib.request
 from pathlib import Path
 from types import SimpleNamespace
 
-import psutil
 import pytest
 
+from tests.support import stop_process_tree
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import dump_toml
 from tlac_core.simulation.cases import CaseSet
@@ -107,23 +107,7 @@ def start_app(cache: Path, set_file: Path, log: Path, *extra: str, timeout: floa
             time.sleep(0.2)
 
 
-def stop_app(proc: subprocess.Popen) -> None:
-    """Stop the server and every process it started (background jobs, the image renderer)."""
-    try:
-        kids = psutil.Process(proc.pid).children(recursive=True)
-    except psutil.NoSuchProcess:
-        kids = []
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
-    for k in kids:
-        try:
-            k.kill()
-        except psutil.NoSuchProcess:
-            pass
+stop_app = stop_process_tree
 
 
 @pytest.fixture

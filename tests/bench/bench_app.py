@@ -37,8 +37,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-import psutil
-
+from tests.support import stop_process_tree
 from tlac_core.paths import default_cache_dir
 from tlac_core.simulation.cases import resolve_case_set
 from tlac_core.simulation.setup import default_setup
@@ -104,23 +103,6 @@ def _start(cache: Path, case_set: str, log: Path):
             if proc.poll() is not None or time.perf_counter() - t0 > 60:
                 raise RuntimeError(log.read_text()) from None
             time.sleep(0.05)
-
-
-def _stop(proc) -> None:
-    try:
-        kids = psutil.Process(proc.pid).children(recursive=True)
-    except psutil.NoSuchProcess:
-        kids = []
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-    for k in kids:
-        try:
-            k.kill()
-        except psutil.NoSuchProcess:
-            pass
 
 
 def _figure_ready(page, figure: str, timeout: float = 60_000) -> None:
@@ -211,11 +193,11 @@ def main() -> dict:
                 tab.append(time.perf_counter() - t0)
                 http.append(http_s)
             except BaseException:
-                _stop(proc)
+                stop_process_tree(proc)
                 raise
             if k < STARTS - 1:
                 page.close()
-                _stop(proc)
+                stop_process_tree(proc)
         out["first_view_s"] = {"median": statistics.median(first), "min": min(first), "max": max(first)}
         out["first_tab_s"] = {"median": statistics.median(tab), "min": min(tab), "max": max(tab)}
         out["server_answers_s"] = {"median": statistics.median(http), "min": min(http), "max": max(http)}
@@ -232,7 +214,7 @@ def main() -> dict:
                   f"{max(ms):.0f} ms in the page (key event to the new figure; seen from the test driver: median "
                   f"{statistics.median(driven):.0f} ms, max {max(driven):.0f} ms); target < 300 ms", flush=True)
         finally:
-            _stop(proc)
+            stop_process_tree(proc)
         q_ms, tbs_ms = _server_preview_ms(app_store, "reference")
         out["preview_server_ms"] = {"median": statistics.median(q_ms), "max": max(q_ms)}
         out["preview_tbs_ms"] = {"median": statistics.median(tbs_ms), "max": max(tbs_ms)}
@@ -263,7 +245,7 @@ def main() -> dict:
             done = [r for r in rec if r.get("state") == "done"]
             out["job_worker_s"] = done[0]["finished"] - done[0]["started"] if done else None
         finally:
-            _stop(proc)
+            stop_process_tree(proc)
         params = tmp / "params.toml"
         params.write_text(f"p_lim = {BENCH_P_LIM}\n")
         cli_store = _clone(ref, tmp / "cli")
