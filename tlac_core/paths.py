@@ -7,8 +7,12 @@ directory: ``$TLAC_CACHE_DIR`` when set, else the project's ``cached_runs/`` (ne
 
 from __future__ import annotations
 
+import contextlib
 import os
+import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import BinaryIO
 
 _PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,3 +40,27 @@ def wind_dir(cache_dir: Path) -> Path:
 def tables_dir(cache_dir: Path) -> Path:
     """Steady-state and aerodynamic-coefficient table cache (not committed)."""
     return cache_dir / "tables"
+
+
+def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Write a cache file: ``write(fh)`` into a temporary file in the same directory, flush,
+    fsync, rename over ``path``, fsync the directory. A killed writer leaves no partial file;
+    concurrent writers of the same content are harmless (the last rename wins)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    with contextlib.suppress(OSError):  # make the rename durable where the OS allows it
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)

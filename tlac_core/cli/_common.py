@@ -26,10 +26,13 @@ def open_store(args):
     return Store(resolve_cache_dir(args.cache_dir))
 
 
-def number(flag: str, text: str, kind: type = float, lo: float | None = None, hi: float | None = None):
-    """Parse a number given on the command line; errors name the flag and the range."""
-    allowed = ("an integer" if kind is int else "a number") + (
-        f" in {lo:g}..{hi:g}" if lo is not None and hi is not None else "")
+def number(flag: str, text: str, kind: type = float, lo: float | None = None, hi: float | None = None,
+           allowed: str | None = None):
+    """Parse a number given on the command line; errors name the flag and the range (``allowed``
+    overrides the text, e.g. with a field's own range that its validator checks later)."""
+    if allowed is None:
+        allowed = ("an integer" if kind is int else "a number") + (
+            f" in {lo:g}..{hi:g}" if lo is not None and hi is not None else "")
     try:
         value = kind(text)
     except (TypeError, ValueError):

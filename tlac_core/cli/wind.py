@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from tlac_core.cli._common import number
 from tlac_core.cli._output import print_json
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.paths import resolve_cache_dir
@@ -77,27 +78,17 @@ def add_parser(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _number(flag: str, text: str, kind: type, allowed: str):
-    try:
-        value = kind(text)
-    except (TypeError, ValueError):
-        raise ConfigError(flag, text, allowed) from None
-    if kind is float and not math.isfinite(value):
-        raise ConfigError(flag, text, allowed)
-    return value
-
-
 def _case(args) -> Case:
     specs = field_specs(Case)
     data = {
         "model": args.model,
         "turbulence_class": args.turbulence_class,
         "turbine_class": args.turbine_class,
-        "wind_speed": _number("--wind-speed", args.wind_speed, float, specs["wind_speed"].allowed()),
-        "seed": _number("--seed", args.seed, int, specs["seed"].allowed()),
-        "direction_deg": _number("--direction", args.direction, float, specs["direction"].allowed(edge=True)),
-        "duration": _number("--duration", args.duration, float, specs["duration"].allowed()),
-        "transient": _number("--transient", args.transient, float, specs["transient"].allowed()),
+        "wind_speed": number("--wind-speed", args.wind_speed, float, allowed=specs["wind_speed"].allowed()),
+        "seed": number("--seed", args.seed, int, allowed=specs["seed"].allowed()),
+        "direction_deg": number("--direction", args.direction, float, allowed=specs["direction"].allowed(edge=True)),
+        "duration": number("--duration", args.duration, float, allowed=specs["duration"].allowed()),
+        "transient": number("--transient", args.transient, float, allowed=specs["transient"].allowed()),
     }
     try:
         return from_dict(Case, data)
@@ -108,7 +99,7 @@ def _case(args) -> Case:
 def _box(args) -> BoxConfig:
     if args.nx is None:
         return BoxConfig()
-    nx = _number("--nx", args.nx, int, field_specs(BoxConfig)["nx"].allowed())
+    nx = number("--nx", args.nx, int, allowed=field_specs(BoxConfig)["nx"].allowed())
     try:
         return BoxConfig(nx=nx)
     except ConfigError as err:

@@ -148,7 +148,6 @@ def simulate(
             stage.step(signals)
         pitch_ref = signals["pitch_reference"]
         torque_ref = signals["generator_torque_reference"]
-        signals["pitch_reference"] = pitch_ref
         rec.add(k, np.stack([signals[name] for name in recorded]))
 
         # RK4 over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand

@@ -32,7 +32,7 @@ def initial_conditions(
     inflow = (np.broadcast_to(u[:, None, None], shape).copy(), np.zeros(shape), np.zeros(shape))
     ev = model.derivatives(x, pitch, torque, inflow)
     # static deflection: stiffness x deflection = generalised force = mass matrix x acceleration
-    nx = model.frames(ev.azimuth).e_n[0][..., 0]
+    nx = model.flap_downwind(ev.azimuth)
     r_f = sc.flap_mass * ev.acc_flap + sc.flap_coupling * nx * ev.acc_tower[:, None]
     r_t = sc.tower_mass * ev.acc_tower + sc.flap_coupling * np.sum(nx * ev.acc_flap, axis=1)
     x[:, L.FLAP_Q] = r_f / (sc.flap_stiffness + sc.flap_centrifugal * omega[:, None] ** 2)

@@ -73,12 +73,11 @@ class RunSummary:
     from_store: int
     wall_s: float
     keys: list[str] = field(default_factory=list)  #: store key of every case, in input order
+    simulated_s: float = 0.0  #: simulated turbine-seconds of the computed cases
 
     @property
     def turbine_s_per_wall_s(self) -> float:
         return self.simulated_s / self.wall_s if self.wall_s > 0 else math.inf
-
-    simulated_s: float = 0.0  #: simulated turbine-seconds of the computed cases
 
     def as_dict(self) -> dict[str, Any]:
         return {"cases": self.cases, "computed": self.computed, "from_store": self.from_store,

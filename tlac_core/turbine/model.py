@@ -25,7 +25,7 @@ from tlac_core.turbine.definition import TurbineDefinition
 from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS
 from tlac_core.turbine.structure import GRAVITY, structure_constants
 
-__all__ = ["StateLayout", "Frames", "TurbineModel", "Evaluation"]
+__all__ = ["StateLayout", "TurbineModel", "Evaluation"]
 
 _BLADE_OFFSETS = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])
 
@@ -46,16 +46,6 @@ class StateLayout:
     def induction(self, x: np.ndarray) -> np.ndarray:
         """View (n, 4, 3, n_el) of the induction states."""
         return x[:, self.INDUCTION:].reshape(x.shape[0], 4, 3, self.n_elements)
-
-
-class Frames(NamedTuple):
-    """Unit vectors of each blade, components (x, y, z) each shaped (n, 3, 1)."""
-
-    cos_psi: np.ndarray
-    sin_psi: np.ndarray
-    e_b: tuple
-    e_n: tuple
-    e_t: tuple
 
 
 class Evaluation(NamedTuple):
@@ -352,17 +342,12 @@ class TurbineModel:
         return self.el.n
 
     # -- kinematics -------------------------------------------------------------------------
-    def frames(self, azimuth: np.ndarray) -> Frames:
-        """Blade unit vectors for rotor azimuth ``azimuth`` (n,) [rad]."""
-        psi = azimuth[:, None] + _BLADE_OFFSETS
-        c, s = np.cos(psi)[..., None], np.sin(psi)[..., None]
-        cc, sc, ct, st = self.cos_cone, self.sin_cone, self.cos_tilt, self.sin_tilt
-        e_r = (c * st, -s, c * ct)
-        e_x = (ct, 0.0, -st)
-        e_b = tuple(cc * r - sc * x for r, x in zip(e_r, e_x, strict=True))
-        e_n = tuple(cc * x + sc * r for r, x in zip(e_r, e_x, strict=True))
-        e_t = (-s * st, -c, -s * ct)
-        return Frames(c[..., 0], s[..., 0], e_b, e_n, e_t)
+    def flap_downwind(self, azimuth: np.ndarray) -> np.ndarray:
+        """Downwind (ground x) component of each blade's flap direction e_n, (n, 3), for rotor
+        azimuth (n,) [rad]: how much of a flap motion moves the tower top."""
+        psi = np.asarray(azimuth)[:, None] + _BLADE_OFFSETS
+        return self.cos_cone * self.cos_tilt + self.sin_cone * np.cos(psi) * self.sin_tilt
+
 
     def element_positions(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
         """Element positions (x, y, z), each (n, 3, n_el), relative to the rotor centre [m]: r e_b,

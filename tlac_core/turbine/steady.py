@@ -11,14 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from tlac_core.paths import tables_dir
+from tlac_core.paths import tables_dir, write_atomically
 from tlac_core.turbine.model import TurbineModel
 
 __all__ = [
@@ -176,21 +174,9 @@ def coefficient_tables(
         cq=(eq.aero_torque / (q * radius)).reshape(shape),
     )
     if path is not None:
-        _save_npz(path, cp=tables.cp, ct=tables.ct, cq=tables.cq)
+        write_atomically(path, lambda fh: np.savez(fh, cp=tables.cp, ct=tables.ct, cq=tables.cq))
     return tables
 
-
-def _save_npz(path: Path, **arrays) -> None:
-    """Write atomically (temp file + rename) so a killed writer leaves no partial table."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except OSError:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)

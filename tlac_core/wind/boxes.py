@@ -13,15 +13,13 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from tlac_core.config import BoxConfig
-from tlac_core.paths import wind_dir
+from tlac_core.paths import wind_dir, write_atomically
 from tlac_core.schema import ConfigError, canonical_json
 from tlac_core.wind.mann import GENERATOR_VERSION, MannTensor, length_scale_for
 
@@ -70,27 +68,9 @@ def load_cached(path: Path, box: BoxConfig) -> np.ndarray | None:
 
 
 def save_box(path: Path, array: np.ndarray) -> None:
-    """Write ``array`` to ``path`` atomically (temporary file in the same directory, flush,
-    fsync, rename). Concurrent writers of the same box are harmless: the last rename wins and
-    both files hold the same numbers."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npy", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.save(fh, np.ascontiguousarray(array, dtype=np.float32), allow_pickle=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    with contextlib.suppress(OSError):  # make the rename durable where the OS allows it
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
+    """Write ``array`` to ``path`` atomically (see :func:`tlac_core.paths.write_atomically`)."""
+    write_atomically(path, lambda fh: np.save(fh, np.ascontiguousarray(array, dtype=np.float32),
+                                              allow_pickle=False))
 
 
 def unit_box(box: BoxConfig, seed: int, hub_height: float, cache_dir: Path) -> np.ndarray:

@@ -25,18 +25,23 @@ def _quarantine_reasons(store: Store, key: str) -> list[str]:
 
 
 # ---------------------------------------------------------------- kill -9
-def test_kill_9_mid_write_leaves_a_miss_and_a_sweepable_orphan(filled, tmp_path):
-    store, keys = filled
-    k = key_for({"killed": 1})
+def _kill_writer_at(store: Store, key: str, hook: str, tmp_path) -> int:
+    """A child writes ``key``, pauses at ``hook`` and is SIGKILLed there; its return code."""
     ready = tmp_path / "ready"
-    proc = spawn("pause", str(store.root), k, str(ready), "before_rename")
+    proc = spawn("pause", str(store.root), key, str(ready), hook)
     try:
         wait_for(ready, proc)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(10)
         proc.stdout.close(), proc.stderr.close()
-    assert proc.returncode == -signal.SIGKILL
+    return proc.returncode
+
+
+def test_kill_9_mid_write_leaves_a_miss_and_a_sweepable_orphan(filled, tmp_path):
+    store, keys = filled
+    k = key_for({"killed": 1})
+    assert _kill_writer_at(store, k, "before_rename", tmp_path) == -signal.SIGKILL
     orphans = list((store.root / "tmp").iterdir())
     assert len(orphans) == 1 and (orphans[0] / "data.npz").exists()  # payload was written
     assert store.get(k) is None and not store.contains(k)
@@ -53,14 +58,7 @@ def test_kill_9_mid_write_leaves_a_miss_and_a_sweepable_orphan(filled, tmp_path)
 def test_kill_9_between_rename_and_manifest_loses_nothing(filled, tmp_path):
     store, keys = filled
     k = key_for({"killed": 2})
-    ready = tmp_path / "ready"
-    proc = spawn("pause", str(store.root), k, str(ready), "before_manifest")
-    try:
-        wait_for(ready, proc)
-        os.kill(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait(10)
-        proc.stdout.close(), proc.stderr.close()
+    assert _kill_writer_at(store, k, "before_manifest", tmp_path) == -signal.SIGKILL
     assert k not in json.loads((store.root / "manifest.json").read_text())["rows"]
     assert k in [r["key"] for r in store.entries()]  # found by reconciling with objects/
     assert k in json.loads((store.root / "manifest.json").read_text())["rows"]  # and repaired

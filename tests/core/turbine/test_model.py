@@ -35,7 +35,7 @@ def test_free_decay_tower_and_flap_frequencies_and_damping(still_air_model, turb
     still = uniform_inflow(m, np.zeros(2))
     # static equilibrium under gravity: stiffness x deflection = mass matrix x acceleration at rest
     ev = m.derivatives(x, x[:, L.PITCH], np.zeros(2), still)
-    nx = m.frames(ev.azimuth).e_n[0][..., 0]
+    nx = m.flap_downwind(ev.azimuth)
     x[:, L.FLAP_Q] = (sc.flap_mass * ev.acc_flap + sc.flap_coupling * nx * ev.acc_tower[:, None]) / sc.flap_stiffness
     r_t = sc.tower_mass * ev.acc_tower + sc.flap_coupling * np.sum(nx * ev.acc_flap, 1)
     x[:, L.TOWER_Q] = r_t / sc.tower_stiffness
