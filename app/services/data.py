@@ -44,6 +44,7 @@ from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError, from_dict, to_dict
 from tlac_core.simulation.cases import resolve_case_set
+from tlac_core.simulation.runner import DEFAULT_BATCH
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store, StoreError
 from tlac_core.workflow.reports import report_row, tlac_report
@@ -189,12 +190,20 @@ class Services:
             return True
         return self.baseline_status()[0] == 0
 
+    def _batch_size(self, workers: int) -> int:
+        """Cases per task of a job: the runner's default in the job's own process (its progress
+        moves per time step); on a pool about three batches per worker, so the progress bar
+        moves before the first worker is done (a pool reports only finished batches)."""
+        if workers <= 1:
+            return DEFAULT_BATCH
+        return max(1, min(DEFAULT_BATCH, -(-len(self.cases) // (3 * workers))))
+
     def build_baseline(self, progress: Callable[[float, int], None] | None = None, workers: int = 1) -> dict:
         """Run the missing baseline cases (first use); ``progress(done, total)``; ``workers`` as
         in :meth:`run_closed_loop`."""
         with _executor(workers) as ex:
             _, summary = ensure_runs(self.store, self.setup, self.cases, progress=progress, executor=ex,
-                                     cache_dir=self.cache_dir, batch_size=6 if workers > 1 else 18)
+                                     cache_dir=self.cache_dir, batch_size=self._batch_size(workers))
         self._one.clear()
         return summary.as_dict()
 
@@ -286,7 +295,7 @@ class Services:
         per finished batch of cases)."""
         with _executor(workers) as ex:
             run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
-                           cache_dir=self.cache_dir, batch_size=6 if workers > 1 else None)
+                           cache_dir=self.cache_dir, batch_size=self._batch_size(workers))
         s = run.tlac_summary
         return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
                 "from_store": s.from_store, "wall_s": s.wall_s}
