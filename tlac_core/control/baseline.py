@@ -11,8 +11,11 @@ limit on the demand.
 
 Derating: the power set-point ``power_setpoint`` (fraction of rated, default 1) lowers the power
 cap P_ref = P_sp P_rated. With the ``torque`` strategy the speed reference stays at rated and
-the pitch sheds the surplus; with the ``speed`` strategy the speed reference drops to the speed
-at which the optimal curve delivers P_ref, min(Omega_rated, (P_ref / (eta K))^(1/3)).
+the pitch sheds the surplus; with the ``speed`` strategy the speed reference drops along the
+cubic power law through the rated point, Omega_ref = Omega_rated P_sp^(1/3) (clipped to the
+minimum speed), so P_sp = 1 regulates to rated speed. (The optimal-torque curve K Omega^3 eta
+reaches rated power at 8.93 rpm with the DTUWEC K, below rated speed: anchoring the law on it
+would derate a turbine asked for full power.)
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ from tlac_core.schema import ConfigError, Params, load_toml, param
 from tlac_core.turbine.sensors import Channel
 from tlac_core.turbine.steady import Schedule
 
-__all__ = ["BaselineParams", "BaselineController", "load_controller", "DERATING_STRATEGIES", "schedule_for"]
+__all__ = ["BaselineParams", "BaselineController", "load_controller", "DERATING_STRATEGIES", "schedule_for",
+           "derated_speed"]
 
 DERATING_STRATEGIES = ("torque", "speed")
 
@@ -86,11 +90,11 @@ def load_controller(path: str | Path | None = None) -> BaselineParams:
     return load_toml(BaselineParams, path)
 
 
-def _derated_speed(p: BaselineParams, power_ref, efficiency: float):
-    """Speed reference of the speed-based strategy: where K Omega^3 eta = P_ref (<= rated)."""
-    if p.optimal_gain <= 0:
-        return np.full_like(np.asarray(power_ref, float), p.rated_speed)
-    w = np.cbrt(np.asarray(power_ref, float) / (efficiency * p.optimal_gain))
+def derated_speed(p: BaselineParams, power_setpoint):
+    """Speed reference [rad/s] of the speed-based strategy at ``power_setpoint`` (fraction of rated):
+    Omega_rated P_sp^(1/3), the speed at which a cubic power law through the rated point (rated
+    power at rated speed) delivers P_sp P_rated; clipped to [min_speed, rated_speed]."""
+    w = p.rated_speed * np.cbrt(np.maximum(np.asarray(power_setpoint, float), 0.0))
     return np.clip(w, p.min_speed, p.rated_speed)
 
 
@@ -100,7 +104,7 @@ def schedule_for(p: BaselineParams, efficiency: float, power_setpoint: float = 1
     if strategy not in DERATING_STRATEGIES:
         raise ConfigError("strategy", strategy, f"one of {DERATING_STRATEGIES}")
     power = power_setpoint * p.rated_power
-    rated = p.rated_speed if strategy == "torque" else float(_derated_speed(p, power, efficiency))
+    rated = p.rated_speed if strategy == "torque" else float(derated_speed(p, power_setpoint))
     return Schedule(p.min_speed, rated, power, p.optimal_gain, p.min_pitch_wind, p.min_pitch)
 
 
@@ -166,7 +170,7 @@ class BaselineController:
         omega_pos = np.maximum(omega, 1e-3)
         min_pitch = self._min_pitch(self.wind_filter.step(signals["hub_wind_speed"]))
         power_ref = p_sp * p.rated_power
-        rated = p.rated_speed if self.strategy == "torque" else _derated_speed(p, power_ref, self.efficiency)
+        rated = p.rated_speed if self.strategy == "torque" else derated_speed(p, p_sp)
 
         # torque: PI on the speed error, clamped by the region's limits (anti-windup by clamping)
         q_opt = np.minimum(p.optimal_gain * omega * omega, p.max_generator_torque)

@@ -3,13 +3,14 @@
 Slow-ish (a few seconds): 120-200 s of simulated time for a handful of cases at 20 Hz.
 """
 
+import math
 
 import numpy as np
 import pytest
 
 from tests.support import uniform_field
 from tlac_core.config import SimulationConfig
-from tlac_core.control.baseline import BaselineController, load_controller, schedule_for
+from tlac_core.control.baseline import BaselineController, derated_speed, load_controller, schedule_for
 from tlac_core.simulation.engine import simulate
 from tlac_core.simulation.initial import initial_conditions
 from tlac_core.turbine.sensors import Channel
@@ -74,7 +75,7 @@ def test_wind_step_above_rated(model, params):
 
 def test_derating_torque_and_speed_strategies(model, params):
     """P_sp = 0.8 at 14 m/s: 8 MW +- 2 % with less thrust than at P_sp = 1; the speed strategy
-    lowers the rotor speed to where K Omega^3 eta = 0.8 P_rated."""
+    lowers the rotor speed along the cubic law through the rated point, 9.6 rpm x 0.8^(1/3)."""
     full = _run(model, params, [14.0], 100.0)
     torque = _run(model, params, [14.0], 100.0, stages=[ConstantSetpoint(0.8)])
     speed = _run(model, params, [14.0], 100.0, stages=[ConstantSetpoint(0.8)], strategy="speed")
@@ -82,6 +83,29 @@ def test_derating_torque_and_speed_strategies(model, params):
         assert _tail(res, "power_electrical").mean() == pytest.approx(8e6, rel=0.02)
         assert _tail(res, "thrust").mean() < _tail(full, "thrust").mean()
     assert _tail(torque, "rotor_speed").mean() == pytest.approx(params.rated_speed, rel=0.01)
-    expected = (0.8 * params.rated_power / (0.94 * params.optimal_gain)) ** (1 / 3)
+    expected = 9.6 * math.pi / 30 * 0.8 ** (1 / 3)  # published rated speed 9.6 rpm (DTUWEC constant 3)
     assert _tail(speed, "rotor_speed").mean() == pytest.approx(expected, rel=0.01)
     assert _tail(speed, "thrust").mean() < _tail(torque, "thrust").mean()
+
+
+def test_speed_strategy_reference_formula(params):
+    """The speed strategy's reference: rated speed (9.6 rpm, DTU 10 MW) at P_sp = 1 and above,
+    9.6 x P_sp^(1/3) rpm below, never under the minimum speed (6 rpm at P_sp <= (6/9.6)^3)."""
+    rpm = 30 / math.pi
+    ref = derated_speed(params, np.array([1.0, 1.2, 0.8, 0.5, 0.2, 0.0])) * rpm
+    np.testing.assert_allclose(ref, [9.6, 9.6, 9.6 * 0.8 ** (1 / 3), 9.6 * 0.5 ** (1 / 3), 6.0, 6.0], rtol=2e-3)
+    for strategy in ("torque", "speed"):
+        assert schedule_for(params, 0.94, 1.0, strategy).rated_speed * rpm == pytest.approx(9.6, rel=2e-3)
+
+
+def test_speed_strategy_at_full_setpoint_is_the_normal_controller(model, params):
+    """At P_sp = 1 the speed strategy regulates to rated speed: at 14 m/s (above rated) 9.6 rpm
+    and 10 MW as the torque strategy, and at 9 m/s (below rated) the same optimal-torque point."""
+    speeds = [9.0, 14.0]
+    torque = _run(model, params, speeds, 60.0, stages=[ConstantSetpoint(1.0)])
+    speed = _run(model, params, speeds, 60.0, stages=[ConstantSetpoint(1.0)], strategy="speed")
+    omega = _tail(speed, "rotor_speed").mean(1)
+    assert omega[1] * 30 / math.pi == pytest.approx(9.6, rel=5e-3)
+    assert _tail(speed, "power_electrical").mean(1)[1] == pytest.approx(10e6, rel=0.01)
+    np.testing.assert_allclose(omega, _tail(torque, "rotor_speed").mean(1), rtol=1e-3)
+    np.testing.assert_allclose(_tail(speed, "pitch").mean(1), _tail(torque, "pitch").mean(1), atol=1e-3)
