@@ -59,6 +59,7 @@ class Evaluation(NamedTuple):
     aero_torque: np.ndarray  #: (n,) [N m]
     rotor_force_x: np.ndarray  #: aerodynamic rotor force along ground x (n,) [N]
     aero_tilt: np.ndarray  #: aerodynamic moment about ground y at the rotor centre (n,) [N m]
+    rotor_force_z: np.ndarray  #: aerodynamic rotor force along ground z (n,) [N]
     azimuth: np.ndarray  #: rotor azimuth of the evaluated states (n,) [rad]
 
 
@@ -68,7 +69,8 @@ BLADE_SUMS = ("pn", "pt", "pn_root", "pt_root", "pn_r", "pt_r")
 
 # indices into the packed constant vector of the kernel
 (_CC, _SC, _CT, _ST, _RHO, _TIP, _HUB, _NB, _STEP, _PW, _PZ, _PMAXACC, _PMAXRATE, _PMIN, _PMAX,
- _MF, _SF, _KF, _CF, _KCF, _MT, _KT, _CT_D, _PHIT, _HR, _GRAV_M, _J, _MODE_R, _GRAV, _STEADY, _NPAR) = range(31)
+ _MF, _SF, _KF, _CF, _KCF, _MT, _KT, _CT_D, _PHIT, _HR, _GRAV_M, _J, _MODE_R, _GRAV, _STEADY, _XROT,
+ _NPAR) = range(32)
 _GEO_R, _GEO_DR, _GEO_CHORD, _GEO_TWIST, _GEO_MODE = range(5)
 
 
@@ -151,6 +153,7 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         steady = par[_STEADY] > 0.0  # pseudo-time constants of 1 s: one unit step relaxes fully
         torque = 0.0
         fx = 0.0
+        fz = 0.0
         tilt = 0.0
         for b in range(3):
             s[:] = 0.0
@@ -185,6 +188,7 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
                 sums[c, b, k] = s[k]
             torque += cc * s[5]
             fx += s[0] * nx[b] + s[1] * tx[b]
+            fz += s[0] * ez[b] + s[1] * tz[b]
             tilt += s[4] * (bz[b] * nx[b] - bx[b] * ez[b]) + s[5] * (bz[b] * tx[b] - bx[b] * tz[b])
             # generalised flap force: aero + gravity + cone centrifugal - damping - stiffness
             cos_psi = math.cos(x[c, 0] + 2.0 * math.pi * b / 3.0)
@@ -193,7 +197,9 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
             r_f[b] = (s_mode + par[_SF] * g_n + omega * omega * cc * sc_ * par[_MODE_R]
                       - par[_CF] * x[c, 7 + b] - k_flap * x[c, 4 + b])
         phi_t = par[_PHIT]
-        r_t = (fx * (1.0 + par[_HR] * phi_t) + (tilt + par[_GRAV_M]) * phi_t
+        # generalised force: the rotor force at the top, and the top moment of the rotor force
+        # (acting at the rotor centre, h_r above and x_rot downwind of the top) and the weights
+        r_t = (fx * (1.0 + par[_HR] * phi_t) + (tilt - par[_XROT] * fz + par[_GRAV_M]) * phi_t
                - par[_CT_D] * v_t_top - par[_KT] * q_t)
         # coupled tower-flap mass matrix (Schur complement)
         num, den = r_t, par[_MT]
@@ -221,6 +227,7 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         case_out[c, 2] = torque
         case_out[c, 3] = fx
         case_out[c, 4] = tilt
+        case_out[c, 5] = fz
 
 
 @aero.jit
@@ -228,12 +235,14 @@ def _channels_kernel(x, sums, acc_f, cases, lp, out):
     """Load channels of :meth:`TurbineModel.channels`, rows in ``channel_names`` order.
 
     ``cases`` columns: tower-top acceleration, rotor acceleration, aerodynamic torque, rotor
-    force along x, aerodynamic tilt moment, generator torque (low-speed shaft), pitch demand.
+    force along x, aerodynamic tilt moment, generator torque (low-speed shaft), pitch demand,
+    rotor force along z.
     """
     cc, sn, ct, st, g, rh = lp[0], lp[1], lp[2], lp[3], lp[4], lp[5]
     s_static, i_root, s_mode, s_mode_r = lp[6], lp[7], lp[8], lp[9]
     m_blade, s_flap, s_first, m_rotor, d_bearing = lp[10], lp[11], lp[12], lp[13], lp[14]
     h_hub, m_grav, i_base, m_rna, gear, eta = lp[15], lp[16], lp[17], lp[18], lp[19], lp[20]
+    x_rot = lp[21]
     for c in range(x.shape[0]):
         omega, q_t = x[c, 1], x[c, 2]
         acc_t, om_dot = cases[c, 0], cases[c, 1]
@@ -290,8 +299,11 @@ def _channels_kernel(x, sums, acc_f, cases, lp, out):
         out[9, c] = cc * thrust
         out[10, c] = q_t
         out[11, c] = x[c, 3]
-        out[12, c] = (cases[c, 3] * h_hub + cases[c, 4] + m_grav - i_base * acc_t - h_hub * s_flap * flap_x
-                      + m_rna * g * q_t)
+        # moment about the tower base of the rotor force (at the rotor centre, h_hub up and x_rot
+        # downwind), the rotor's aerodynamic tilt moment, the rotor and nacelle weights, the inertia,
+        # and the P-delta moment of the displaced tower-top mass
+        out[12, c] = (cases[c, 3] * h_hub - cases[c, 7] * x_rot + cases[c, 4] + m_grav - i_base * acc_t
+                      - h_hub * s_flap * flap_x + m_rna * g * q_t)
         out[13, c] = tilt
         out[14, c] = yaw
         out[15, c] = math.hypot(tilt, yaw)
@@ -324,6 +336,7 @@ class TurbineModel:
         par[[_MT, _KT, _CT_D, _PHIT, _HR, _GRAV_M, _J, _MODE_R, _GRAV]] = (
             sc.tower_mass, sc.tower_stiffness, sc.tower_damping, sc.tower_top_slope, sc.rotor_height_above_top,
             sc.rna_gravity_moment, sc.inertia, sc.blade_mode_radius_moment, GRAVITY)
+        par[_XROT] = sc.rotor_downwind_of_tower
         self._par = par
         self._steady_par = par.copy()
         self._steady_par[_STEADY] = 1.0
@@ -333,7 +346,7 @@ class TurbineModel:
             sc.blade_static_moment, sc.blade_root_inertia, sc.blade_mode_moment, sc.blade_mode_radius_moment,
             sc.blade_mass, sc.flap_coupling, sc.blade_first_moment, rot.rotor_mass, rot.main_bearing_distance,
             rot.hub_height, sc.rna_gravity_moment, sc.tower_base_inertia, sc.rna_mass,
-            t.drivetrain.gearbox_ratio, t.generator.efficiency])
+            t.drivetrain.gearbox_ratio, t.generator.efficiency, sc.rotor_downwind_of_tower])
         self.channel_names = list(CHANNELS) + [f"{b}_{i + 1}" for b in BLADE_CHANNELS for i in range(3)]
         self._no_elem = np.empty((0, 0, 0, 0))
 
@@ -375,7 +388,7 @@ class TurbineModel:
         dx = np.empty_like(x)
         sums = np.empty((n, 3, 6))
         acc_f = np.empty((n, 3))
-        case = np.empty((n, 5))
+        case = np.empty((n, 6))
         u, v, w = (np.ascontiguousarray(a, dtype=np.float64) for a in inflow)
         _derivative_kernel(
             np.ascontiguousarray(x), np.asarray(pitch_ref, float), np.asarray(generator_torque, float),
@@ -383,7 +396,7 @@ class TurbineModel:
             dx, sums, acc_f, case,
             self._no_elem if element_out is None else element_out,
         )
-        return Evaluation(dx, sums, acc_f, case[:, 0], case[:, 1], case[:, 2], case[:, 3], case[:, 4],
+        return Evaluation(dx, sums, acc_f, case[:, 0], case[:, 1], case[:, 2], case[:, 3], case[:, 4], case[:, 5],
                           x[:, StateLayout.AZIMUTH].copy())
 
     # -- load channels ----------------------------------------------------------------------
@@ -396,13 +409,16 @@ class TurbineModel:
         Blade-root moments by force summation: aerodynamic, gravity and cone-centrifugal loads,
         minus the inertia of the flap and tower motion and the centrifugal relief of the deflected
         blade. Shaft moments: the blade loads about the rotor centre transported with the rotor's
-        in-plane force and weight to the main bearing. Tower-bottom moment: the rotor force at hub
-        height, the rotor's aerodynamic tilt moment, the rotor and nacelle weights, the modal
-        inertia of tower and blades, and the P-delta moment of the tower-top mass.
+        in-plane force and weight to the main bearing. Tower-bottom moment: the rotor force at the
+        rotor centre (hub height, overhang upwind), the rotor's aerodynamic tilt moment, the weights
+        of the nacelle, the hub and the coned blades, the modal inertia of tower and blades, and the
+        P-delta moment of the tower-top mass. Loads act on the undeformed geometry (the tower-top
+        displacement enters only through the P-delta term).
         """
         out = np.empty((len(self.channel_names), x.shape[0]))
         cases = np.stack([ev.acc_tower, ev.omega_dot, ev.aero_torque, ev.rotor_force_x, ev.aero_tilt,
-                          np.asarray(generator_torque, float), np.asarray(pitch_ref, float)], axis=1)
+                          np.asarray(generator_torque, float), np.asarray(pitch_ref, float), ev.rotor_force_z],
+                         axis=1)
         _channels_kernel(np.ascontiguousarray(x), ev.blade_sums, ev.acc_flap, cases, self._load_par, out)
         return dict(zip(self.channel_names, out, strict=True))
 

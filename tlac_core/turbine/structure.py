@@ -52,7 +52,8 @@ class StructureConstants:
     tower_base_inertia: float  #: base moment of the modal inertia per unit top acceleration [kg m]
     rotor_height_above_top: float  #: [m]
     rna_mass: float  #: rotor + nacelle [kg]
-    rna_gravity_moment: float  #: fore-aft moment of the rotor and nacelle weights at the tower top [N m]
+    rna_gravity_moment: float  #: fore-aft moment of the rotor and nacelle weights about the tower axis [N m]
+    rotor_downwind_of_tower: float  #: rotor centre downwind of the tower axis (negative: upwind) [m]
     inertia: float  #: rotor + generator inertia at the low-speed shaft [kg m^2]
 
 
@@ -84,7 +85,10 @@ def structure_constants(turbine: TurbineDefinition, el: BladeElements) -> Struct
         tower_base_inertia=t.base_moment_inertia,
         rotor_height_above_top=h_r,
         rna_mass=rot.rotor_mass + rot.nacelle_mass,
-        rna_gravity_moment=GRAVITY * (rot.nacelle_mass * rot.nacelle_cog_downwind + rot.rotor_mass * x_rotor),
+        # the coned blades' mass centres sit sin(cone) cos(tilt) r upwind of the rotor centre
+        rna_gravity_moment=GRAVITY * (rot.nacelle_mass * rot.nacelle_cog_downwind + rot.rotor_mass * x_rotor
+                                      - 3 * math.sin(rot.cone) * math.cos(rot.tilt) * float(np.sum(m * r * dr))),
+        rotor_downwind_of_tower=x_rotor,
         inertia=turbine.drivetrain.rotor_inertia + turbine.drivetrain.generator_inertia,
     )
 
