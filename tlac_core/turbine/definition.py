@@ -26,6 +26,8 @@ __all__ = [
     "Generator",
     "Tower",
     "PitchServo",
+    "BladeStructure",
+    "TowerStructure",
     "TurbineDefinition",
     "load_turbine",
     "default_turbine_path",
@@ -172,6 +174,48 @@ class PitchServo(Params):
 
 
 @dataclass(frozen=True)
+class BladeStructure(Params):
+    """Blade structural distributions, input of the flap-mode finite-element computation
+    (:mod:`tlac_core.turbine.beam_modes`) that the blade's modal fields must match."""
+
+    radius: tuple[float, ...] = param(unit="m", help="station distance from the rotor centre", lo=0.0, hi=500.0)
+    mass_per_length: tuple[float, ...] = param(unit="kg/m", help="structural mass per length", lo=0.0, hi=1e5)
+    flap_stiffness: tuple[float, ...] = param(unit="N m^2", help="flapwise bending stiffness EI", lo=_POS, hi=1e14,
+                                              lo_open=True)
+
+    def _check(self) -> None:
+        n = len(self.radius)
+        for name in ("mass_per_length", "flap_stiffness"):
+            if len(getattr(self, name)) != n:
+                raise ConfigError(name, len(getattr(self, name)), f"{n} values (one per station)")
+        if n < 4 or np.any(np.diff(self.radius) <= 0):
+            raise ConfigError("radius", "not increasing", "at least 4 strictly increasing stations")
+
+
+@dataclass(frozen=True)
+class TowerStructure(Params):
+    """Tower structural distributions and the nacelle's mass properties, input of the fore-aft
+    finite-element computation (:mod:`tlac_core.turbine.beam_modes`) that the Tower's modal
+    fields must match. A repeated height is a step between two tower sections."""
+
+    height: tuple[float, ...] = param(unit="m", help="station height above the tower base", lo=0.0, hi=500.0)
+    mass_per_length: tuple[float, ...] = param(unit="kg/m", help="structural mass per length", lo=0.0, hi=1e6)
+    bending_stiffness: tuple[float, ...] = param(unit="N m^2", help="fore-aft bending stiffness EI", lo=_POS,
+                                                 hi=1e15, lo_open=True)
+    nacelle_cog_height: float = param(unit="m", help="nacelle centre of mass above the tower top", lo=-20.0, hi=50.0)
+    nacelle_pitch_inertia: float = param(
+        unit="kg m^2", help="nacelle inertia about the lateral axis through its centre of mass", lo=0.0, hi=1e10)
+
+    def _check(self) -> None:
+        n = len(self.height)
+        for name in ("mass_per_length", "bending_stiffness"):
+            if len(getattr(self, name)) != n:
+                raise ConfigError(name, len(getattr(self, name)), f"{n} values (one per station)")
+        if n < 2 or np.any(np.diff(self.height) < 0) or self.height[-1] <= self.height[0]:
+            raise ConfigError("height", "not increasing", "at least 2 non-decreasing stations spanning the tower")
+
+
+@dataclass(frozen=True)
 class TurbineDefinition(Params):
     """A complete turbine: aerodynamics, structure, actuators (controller constants live apart)."""
 
@@ -183,6 +227,8 @@ class TurbineDefinition(Params):
     generator: Generator
     tower: Tower
     pitch_servo: PitchServo
+    blade_structure: BladeStructure | None = None
+    tower_structure: TowerStructure | None = None
 
     def _check(self) -> None:
         if len(self.airfoils) < 1:
@@ -196,6 +242,14 @@ class TurbineDefinition(Params):
                               f"within the airfoils' thicknesses {t[0]:.3f}..{t[-1]:.3f}")
         if self.blade.radius[0] < self.rotor.hub_radius - 1e-9:
             raise ConfigError("blade.radius", self.blade.radius[0], f">= rotor.hub_radius ({self.rotor.hub_radius} m)")
+        bs, ts = self.blade_structure, self.tower_structure
+        if bs is not None and (abs(bs.radius[0] - self.blade.radius[0]) > 1e-3
+                               or abs(bs.radius[-1] - self.blade.radius[-1]) > 1e-3):
+            raise ConfigError("blade_structure.radius", (bs.radius[0], bs.radius[-1]),
+                              f"the blade's span {self.blade.radius[0]}..{self.blade.radius[-1]} m")
+        if ts is not None and abs(ts.height[-1] - self.rotor.tower_top_height) > 1e-3:
+            raise ConfigError("tower_structure.height", ts.height[-1],
+                              f"ending at rotor.tower_top_height ({self.rotor.tower_top_height} m)")
 
     @property
     def tip_radius(self) -> float:

@@ -103,3 +103,24 @@ def test_equilibrium_is_azimuth_independent_without_tilt_effects(model):
     x0 = converged_state(model, 10.0, 0.85, 0.0, azimuth=0.3)
     ev = model.derivatives(x0, np.zeros(1), np.zeros(1), uniform_inflow(model, [10.0]))
     assert ev.aero_torque[0] == pytest.approx(a.aero_torque[0], rel=2e-3)
+
+
+def test_energy_balance_of_a_spinning_up_rotor(model, turbine):
+    """Released 15 % below its 9 m/s operating speed against a constant generator torque, the
+    rotor spins up: the aerodynamic energy (power_aero integrated) minus the generator's
+    (torque x speed integrated) equals the gain of kinetic energy 1/2 J (Omega_1^2 - Omega_0^2),
+    J = rotor + generator inertia of the definition, within 0.5 %."""
+    wind, omega0, dt, steps = 9.0, 0.75 * 0.85, 0.05, 400
+    x = converged_state(model, wind, omega0, 0.0)
+    inflow = uniform_inflow(model, [wind])
+    torque = np.array([0.6 * model.derivatives(x, np.zeros(1), np.zeros(1), inflow).aero_torque[0]])
+    hist = rk4_hold(model, x, inflow, np.zeros(1), torque, dt, steps)
+    p_aero, omega = [], hist[:, 0, L.OMEGA]
+    for xs in hist:
+        ev = model.derivatives(xs, np.zeros(1), torque, inflow)
+        p_aero.append(model.channels(xs, ev, torque, np.zeros(1))["power_aero"][0])
+    net = np.trapezoid(np.array(p_aero) - torque[0] * omega, dx=dt)
+    inertia = turbine.drivetrain.rotor_inertia + turbine.drivetrain.generator_inertia
+    gain = 0.5 * inertia * (omega[-1] ** 2 - omega[0] ** 2)
+    assert omega[-1] > 1.05 * omega[0]  # it did spin up
+    assert net == pytest.approx(gain, rel=5e-3)

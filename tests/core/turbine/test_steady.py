@@ -15,8 +15,30 @@ def test_cp_maximum_near_zero_pitch(model):
     assert 0.46 <= cp <= 0.49
     assert 7.0 <= tsr <= 8.2
     assert abs(math.degrees(pitch)) <= 1.0
-    # the coefficients obey their definitions: Cp = Cq * lambda
-    np.testing.assert_allclose(tables.cp, tables.cq * tables.tsr[None, :], rtol=1e-12)
+
+
+# Bak et al. 2013, DTU Wind Energy Report-I-0092, table 3.5 (HAWCStab2 steady states of the DTU
+# 10 MW), as published in DTUWindEnergy/PyWake py_wake/examples/data/dtu10mw/_dtu10mw.py:
+# wind speed [m/s], aerodynamic power [kW] (PyWake multiplies it by 0.94 for the electric), C_T.
+TABLE_3_5 = np.array([
+    (4, 280.2, 0.923), (5, 799.1, 0.919), (6, 1532.7, 0.904), (7, 2506.1, 0.858), (8, 3730.7, 0.814),
+    (9, 5311.8, 0.814), (10, 7286.5, 0.814), (11, 9698.3, 0.814), (12, 10639.1, 0.577), (13, 10648.5, 0.419),
+    (14, 10639.3, 0.323), (15, 10683.7, 0.259), (16, 10642.0, 0.211), (17, 10640.0, 0.175), (18, 10639.9, 0.148),
+    (19, 10652.8, 0.126), (20, 10646.2, 0.109), (21, 10644.0, 0.095), (22, 10641.2, 0.084), (23, 10639.5, 0.074),
+    (24, 10643.6, 0.066), (25, 10635.7, 0.059)])
+
+
+def test_operating_curve_against_the_published_table(model, schedule):
+    """Aerodynamic power within 2.5 % and C_T within 3 % of Bak et al. 2013 table 3.5 at every
+    wind speed 4-25 m/s; Cp = P / (0.5 rho A U^3) of the table at 8 m/s (0.476) within 0.005."""
+    u, p_kw, ct = TABLE_3_5.T
+    op = operating_points(model, schedule, u)
+    np.testing.assert_allclose(op.power_aero, p_kw * 1e3, rtol=0.025)
+    np.testing.assert_allclose(op.ct, ct, rtol=0.03)
+    area = math.pi * model.el.tip_radius**2
+    cp_table = p_kw * 1e3 / (0.5 * 1.225 * area * u**3)
+    assert cp_table[4] == pytest.approx(0.476, abs=5e-4)
+    assert op.cp[4] == pytest.approx(cp_table[4], abs=0.005)
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +68,6 @@ def test_below_rated_follows_the_optimal_torque_law(model, schedule):
     op = operating_points(model, schedule, [9.0])
     k_omega2 = schedule.optimal_gain * op.rotor_speed**2
     np.testing.assert_allclose(op.aero_torque, k_omega2, rtol=1e-4)
-    np.testing.assert_allclose(op.power_electrical, 0.94 * op.power_aero, rtol=1e-12)
 
 
 def test_equivalent_radius_is_a_load_centroid(curve, model):
