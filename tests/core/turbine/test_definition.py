@@ -43,6 +43,11 @@ def _edited(tmp_path, pattern, replacement, count=1):
         (r"^radius = \[\s*2\.8,\s*4\.8", "radius = [ 2.8, 2.0", "blade.radius"),
         (r"aoa_deg = \[\s*-180\.0", "aoa_deg = [ -170.0", "airfoils[0].aoa_deg"),
         (r"^efficiency = 0\.94", "efficiency = 1.5", "generator.efficiency"),
+        (r"^nacelle_cog_height = 2\.449", "nacelle_cog_height = 99.0", "tower_structure.nacelle_cog_height"),
+        (r"^    115\.63,\n\]", "    110.0,\n]", "tower_structure.height"),
+        (r"^bending_stiffness = \[\n    1767360000000\.0", "bending_stiffness = [\n    -1.0",
+         "tower_structure.bending_stiffness[0]"),
+        (r"^flap_stiffness = \[\n", "flap_stiffness = [\n    1.0,\n", "blade_structure.flap_stiffness"),
         (r"^colour = ", "", None),
     ],
 )
