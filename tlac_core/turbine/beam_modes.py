@@ -25,8 +25,8 @@ import scipy.linalg
 
 from tlac_core.schema import ConfigError
 
-__all__ = ["TipBody", "BeamModes", "cantilever_modes", "tower_modal_data", "blade_modal_data", "TowerModalData",
-           "BladeModalData"]
+__all__ = ["TipBody", "BeamModes", "cantilever_modes", "rna_body", "tower_modal_data", "blade_modal_data",
+           "TowerModalData", "BladeModalData"]
 
 
 @dataclass(frozen=True)
