@@ -16,6 +16,9 @@ __all__ = [
     "TURBULENCE_CLASSES",
     "TURBINE_CLASSES",
     "TURBULENCE_MODELS",
+    "DETERMINISTIC_MODELS",
+    "WIND_MODELS",
+    "EWS_SHEARS",
     "BoxConfig",
     "Case",
     "SimulationConfig",
@@ -29,6 +32,18 @@ TURBULENCE_CLASSES: dict[str, float] = {"A+": 0.18, "A": 0.16, "B": 0.14, "C": 0
 TURBINE_CLASSES: dict[str, float] = {"I": 50.0, "II": 42.5, "III": 37.5}
 #: Turbulence models: normal (DLC 1.2) and extreme (DLC 1.3).
 TURBULENCE_MODELS: tuple[str, ...] = ("NTM", "ETM")
+#: Deterministic inflows (tlac_core.wind.deterministic): steady wind with linear shears, the IEC
+#: extreme operating gust (DLC 2.3 / 3.2 / 4.2 checks) and the extreme wind shear (DLC 1.5).
+DETERMINISTIC_MODELS: tuple[str, ...] = ("steady", "EOG", "EWS")
+#: Every inflow model a case may use.
+WIND_MODELS: tuple[str, ...] = TURBULENCE_MODELS + DETERMINISTIC_MODELS
+#: EWS variants: the shear's plane and sign (IEC 61400-1 ed. 3 eq. 25, 26).
+EWS_SHEARS: tuple[str, ...] = ("vertical+", "vertical-", "horizontal+", "horizontal-")
+#: Durations T [s] of the IEC extreme operating gust and extreme wind shear (61400-1 ed. 3, 6.3.2.2, 6.3.2.6).
+EOG_PERIOD = 10.5
+EWS_PERIOD = 12.0
+#: IEC design load case of each model.
+_DLC = {"NTM": "1.2", "ETM": "1.3", "steady": "steady", "EOG": "2.3", "EWS": "1.5"}
 #: Largest turbulence box we agree to hold in memory (3 float32 components).
 MAX_BOX_BYTES = 2 * 1024**3
 
@@ -103,9 +118,17 @@ class BoxConfig(Params):
 
 @dataclass(frozen=True)
 class Case(Params):
-    """One turbulent load case: IEC turbulence model, class, mean hub wind, seed, direction."""
+    """One load case: inflow model, class, mean hub wind, seed, direction.
 
-    model: str = param("NTM", help="IEC turbulence model (NTM: DLC 1.2, ETM: DLC 1.3)", choices=TURBULENCE_MODELS)
+    Turbulent models (NTM, ETM) use the seed; deterministic ones (steady, EOG, EWS: see
+    tlac_core.wind.deterministic) have no turbulence and take their own optional fields, which
+    are resolved to explicit values on construction (so equal runs have equal store keys) and
+    rejected for turbulent models. Optional fields left out of a turbulent case keep its store
+    key what it was before they existed.
+    """
+
+    model: str = param("NTM", help="inflow model (NTM: DLC 1.2, ETM: DLC 1.3; deterministic: steady, EOG, EWS)",
+                       choices=WIND_MODELS)
     wind_speed: float = param(12.0, unit="m/s", help="10-min mean wind speed at hub height", lo=3.0, hi=25.0)
     seed: int = param(1, help="turbulence seed (one box per seed serves all speeds)", lo=0, hi=2**31 - 1)
     direction: float = param(
@@ -120,23 +143,65 @@ class Case(Params):
     turbine_class: str = param("I", help="IEC turbine class (sets V_ref and V_ave)", choices=tuple(TURBINE_CLASSES))
     duration: float = param(700.0, unit="s", help="simulated time including the transient", lo=10.0, hi=3600.0)
     transient: float = param(100.0, unit="s", help="initial time discarded from statistics", lo=0.0, hi=600.0)
+    vertical_shear: float | None = param(None, unit="1/s", help="steady: linear vertical shear delta_v = du/dz "
+                                         "(default 0)", lo=-0.2, hi=0.2)
+    horizontal_shear: float | None = param(None, unit="1/s", help="steady: linear horizontal shear delta_h = du/dy, "
+                                           "y to the left seen from upwind (default 0)", lo=-0.2, hi=0.2)
+    shear_exponent: float | None = param(None, help="deterministic models: power-law exponent of the mean profile "
+                                         "(default: steady 0, uniform; EOG/EWS the site's)", lo=0.0, hi=0.6)
+    event_start: float | None = param(None, unit="s", help="EOG/EWS: time the event starts (default: the end of "
+                                      "the transient)", lo=0.0, hi=3600.0)
+    ews_shear: str | None = param(None, help="EWS: plane and sign of the transient shear (default vertical+)",
+                                  choices=EWS_SHEARS)
 
     def _check(self) -> None:
         if self.transient >= self.duration:
             raise ConfigError("transient", self.transient, f"< duration ({self.duration:g} s)")
+        own = {"steady": ("vertical_shear", "horizontal_shear", "shear_exponent"),
+               "EOG": ("shear_exponent", "event_start"), "EWS": ("shear_exponent", "event_start", "ews_shear")}
+        allowed = own.get(self.model, ())
+        for name in ("vertical_shear", "horizontal_shear", "shear_exponent", "event_start", "ews_shear"):
+            if getattr(self, name) is not None and name not in allowed:
+                users = [m for m, names in own.items() if name in names]
+                raise ConfigError(name, getattr(self, name), f"omitted for model {self.model!r} (used by "
+                                  f"{', '.join(users)})")
+        fill = {}
+        if self.model == "steady":
+            fill = dict(vertical_shear=0.0, horizontal_shear=0.0, shear_exponent=0.0)
+        elif self.model in ("EOG", "EWS"):
+            fill = dict(event_start=self.transient, ews_shear="vertical+" if self.model == "EWS" else None)
+        for name, value in fill.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        if self.event_start is not None:
+            period = EOG_PERIOD if self.model == "EOG" else EWS_PERIOD
+            if self.event_start + period > self.duration:
+                raise ConfigError("event_start", self.event_start,
+                                  f"<= duration - {period:g} s = {self.duration - period:g} s (the whole event)")
+
+    @property
+    def deterministic(self) -> bool:
+        """True for the inflows without turbulence (steady, EOG, EWS)."""
+        return self.model in DETERMINISTIC_MODELS
 
     @property
     def dlc(self) -> str:
-        """IEC design load case: 1.2 for NTM, 1.3 for ETM."""
-        return "1.2" if self.model == "NTM" else "1.3"
+        """IEC design load case: 1.2 NTM, 1.3 ETM, 2.3 EOG, 1.5 EWS ('steady' for steady wind)."""
+        return _DLC[self.model]
 
     @property
     def label(self) -> str:
-        """Short human label, e.g. ``ETM 14 m/s s3 +8deg``."""
-        return (
-            f"{self.model} {self.wind_speed:g} m/s s{self.seed} "
-            f"{math.degrees(self.direction):+.0f}deg"
-        )
+        """Short human label, e.g. ``ETM 14 m/s s3 +8deg`` or ``steady 12 m/s dv+0.03 dh+0 +0deg``."""
+        deg = f"{math.degrees(self.direction):+.0f}deg"
+        if self.model == "steady":
+            alpha = f" a{self.shear_exponent:g}" if self.shear_exponent else ""
+            return (f"steady {self.wind_speed:g} m/s dv{self.vertical_shear:+g} dh{self.horizontal_shear:+g}"
+                    f"{alpha} {deg}")
+        if self.model == "EOG":
+            return f"EOG {self.wind_speed:g} m/s t{self.event_start:g} {deg}"
+        if self.model == "EWS":
+            return f"EWS {self.wind_speed:g} m/s {self.ews_shear} t{self.event_start:g} {deg}"
+        return f"{self.model} {self.wind_speed:g} m/s s{self.seed} {deg}"
 
 
 @dataclass(frozen=True)

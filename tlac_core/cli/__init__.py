@@ -15,7 +15,7 @@ from importlib.metadata import entry_points
 from tlac_core.schema import ConfigError
 
 #: Built-in sub-command modules; each has ``add_parser(subparsers)``.
-COMMANDS = ("wind", "steady", "simulate", "runs", "calibrate", "report", "sweep")
+COMMANDS = ("wind", "steady", "simulate", "runs", "calibrate", "check", "report", "sweep")
 
 
 class CliError(Exception):

@@ -2,8 +2,8 @@
 
 Per step: blade-equivalent wind speeds from the three blade-root out-of-plane moments (thrust
 balance), the Coleman transform into U_eff, delta_v, delta_h at the equivalent radius, the
-calibration offsets, and a second U_eff from the torque balance. The same functions run offline
-on stored runs (:func:`estimate_offline`).
+calibration (offsets, and a gain and phase on the shear pair), and a second U_eff from the
+torque balance. The same functions run offline on stored runs (:func:`estimate_offline`).
 """
 
 from __future__ import annotations
@@ -69,13 +69,10 @@ class WindEstimator:
         u, dv, du_h, u_b = _raw_estimates(self.tables, moop, signals["pitch"], signals["rotor_speed"],
                                           signals["azimuth"], u_f)
         self.wind_filter.step(u)
-        o_u, o_v, o_h = self.config.offsets(u_f)
         omega_f = self.speed_filter.step(signals["rotor_speed"])
         omega_dot = (omega_f - self.last_speed) / self.dt
         self.last_speed = omega_f
-        signals["est_u_eff"] = u - o_u
-        signals["est_delta_v"] = dv - o_v
-        signals["est_delta_h"] = du_h - o_h
+        signals["est_u_eff"], signals["est_delta_v"], signals["est_delta_h"] = self.config.apply(u_f, u, dv, du_h)
         signals["est_u_eff_raw"] = u
         signals["est_delta_v_raw"] = dv
         signals["est_delta_h_raw"] = du_h

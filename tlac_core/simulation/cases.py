@@ -3,6 +3,11 @@
 The reference set (DESIGN.md section 5): NTM and ETM, class A, 10/12/14 m/s, seeds 1-6 with the
 wind directions -8, 0, +8 deg two seeds each, 700 s with the first 100 s discarded: 36 cases.
 The same seed numbers serve every wind speed and both models (one turbulence box per seed).
+
+Deterministic models (steady, EOG, EWS; tlac_core.wind.deterministic) have no turbulence: they
+take no seed (it is 0) and run once per wind speed and distinct direction; steady cases run at
+every combination of ``vertical_shear_per_s`` x ``horizontal_shear_per_s``, EWS cases at every
+``ews_shears`` entry.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from tlac_core.config import TURBINE_CLASSES, TURBULENCE_CLASSES, TURBULENCE_MODELS, Case
+from tlac_core.config import EWS_SHEARS, TURBINE_CLASSES, TURBULENCE_CLASSES, WIND_MODELS, Case
 from tlac_core.schema import ConfigError, Params, load_toml, param
 
 __all__ = ["CaseSet", "reference_set", "load_case_set", "MAX_CASES", "resolve_case_set"]
@@ -30,7 +35,8 @@ class CaseSet(Params):
     """
 
     name: str = param("reference", help="name of the set")
-    models: tuple[str, ...] = param(("NTM", "ETM"), help="turbulence models", choices=TURBULENCE_MODELS)
+    models: tuple[str, ...] = param(("NTM", "ETM"), help="inflow models (turbulent NTM, ETM; deterministic "
+                                    "steady, EOG, EWS)", choices=WIND_MODELS)
     turbulence_classes: tuple[str, ...] = param(("A",), help="IEC turbulence categories",
                                                 choices=tuple(TURBULENCE_CLASSES))
     turbine_class: str = param("I", help="IEC turbine class (V_ave of the ETM)", choices=tuple(TURBINE_CLASSES))
@@ -44,9 +50,21 @@ class CaseSet(Params):
     direction_pairing: str = param("blocks", help="how directions pair with seeds", choices=("blocks", "all"))
     duration: float = param(700.0, unit="s", help="simulated time per case", lo=10.0, hi=3600.0)
     transient: float = param(100.0, unit="s", help="initial time discarded from statistics", lo=0.0, hi=600.0)
+    vertical_shear_per_s: tuple[float, ...] = param((0.0,), unit="1/s", help="steady cases: linear vertical "
+                                                    "shears delta_v", lo=-0.2, hi=0.2)
+    horizontal_shear_per_s: tuple[float, ...] = param((0.0,), unit="1/s", help="steady cases: linear horizontal "
+                                                      "shears delta_h (y to the left seen from upwind)",
+                                                      lo=-0.2, hi=0.2)
+    shear_exponent: float | None = param(None, help="deterministic cases: power-law exponent of the mean profile "
+                                         "(default: steady 0, EOG/EWS the site's)", lo=0.0, hi=0.6)
+    event_start: float | None = param(None, unit="s", help="EOG/EWS cases: time the event starts (default: the "
+                                      "end of the transient)", lo=0.0, hi=3600.0)
+    ews_shears: tuple[str, ...] = param(("vertical+",), help="EWS cases: plane and sign of the transient shear",
+                                        choices=EWS_SHEARS)
 
     def _check(self) -> None:
-        for name in ("models", "turbulence_classes", "wind_speeds", "seeds", "directions"):
+        for name in ("models", "turbulence_classes", "wind_speeds", "seeds", "directions", "vertical_shear_per_s",
+                     "horizontal_shear_per_s", "ews_shears"):
             values = getattr(self, name)
             if len(values) == 0:
                 raise ConfigError(name, values, "at least one value")
@@ -60,11 +78,26 @@ class CaseSet(Params):
         n = self.size
         if n > MAX_CASES:
             raise ConfigError("cases", n, f"at most {MAX_CASES} cases in one set (this matrix holds {n})")
+        for m in self.models:  # one case per model, so that e.g. a bad event_start fails here
+            Case(model=m, wind_speed=self.wind_speeds[0], duration=self.duration, transient=self.transient,
+                 **self._variants(m)[0])
 
     @property
     def size(self) -> int:
         per_seed = len(self.directions) if self.direction_pairing == "all" else 1
-        return len(self.models) * len(self.turbulence_classes) * len(self.wind_speeds) * len(self.seeds) * per_seed
+        per_class = len(self.turbulence_classes) * len(self.wind_speeds)
+        n = 0
+        for m in self.models:
+            if m == "steady":
+                shears = len(self.vertical_shear_per_s) * len(self.horizontal_shear_per_s)
+                n += per_class * len(self.directions) * shears
+            elif m == "EOG":
+                n += per_class * len(self.directions)
+            elif m == "EWS":
+                n += per_class * len(self.directions) * len(self.ews_shears)
+            else:
+                n += per_class * len(self.seeds) * per_seed
+        return n
 
     def _seed_directions(self) -> list[tuple[int, float]]:
         if self.direction_pairing == "all":
@@ -72,14 +105,28 @@ class CaseSet(Params):
         block = len(self.seeds) // len(self.directions)
         return [(s, self.directions[i // block]) for i, s in enumerate(self.seeds)]
 
+    def _variants(self, model: str) -> list[dict]:
+        """Per (wind speed, class) the seed/direction and deterministic fields of ``model``."""
+        if model in ("NTM", "ETM"):
+            return [dict(seed=s, direction=d) for s, d in self._seed_directions()]
+        base = [dict(seed=0, direction=d, event_start=self.event_start, shear_exponent=self.shear_exponent)
+                for d in self.directions]
+        if model == "steady":
+            return [dict(b, event_start=None, vertical_shear=v, horizontal_shear=h) for b in base
+                    for v in self.vertical_shear_per_s for h in self.horizontal_shear_per_s]
+        if model == "EWS":
+            return [dict(b, ews_shear=e) for b in base for e in self.ews_shears]
+        return base
+
+    def cases_of(self, model: str) -> list[Case]:
+        """The cases of one model, ordered by class, wind speed, then seed (or shear variant)."""
+        return [Case(model=model, wind_speed=u, turbulence_class=tc, turbine_class=self.turbine_class,
+                     duration=self.duration, transient=self.transient, **v)
+                for tc in self.turbulence_classes for u in self.wind_speeds for v in self._variants(model)]
+
     def cases(self) -> list[Case]:
-        """The cases, ordered by model, class, wind speed, seed."""
-        return [
-            Case(model=m, wind_speed=u, seed=s, direction=d, turbulence_class=tc, turbine_class=self.turbine_class,
-                 duration=self.duration, transient=self.transient)
-            for m in self.models for tc in self.turbulence_classes for u in self.wind_speeds
-            for s, d in self._seed_directions()
-        ]
+        """The cases, ordered by model, class, wind speed, seed (or shear variant)."""
+        return [c for m in self.models for c in self.cases_of(m)]
 
 
 def reference_set() -> CaseSet:

@@ -129,8 +129,9 @@ def run_cases(
     if batch_size < 1:
         raise ConfigError("batch_size", batch_size, ">= 1")
     cache = str(resolve_cache_dir(cache_dir if cache_dir is not None else getattr(store, "root", None)))
-    for c in cases:  # fail before any work when a box cannot cover a case
-        setup.box.check_covers(c.wind_speed, c.duration, setup.turbine.rotor_diameter)
+    for c in cases:  # fail before any work when a box cannot cover a case (deterministic cases need none)
+        if not c.deterministic:
+            setup.box.check_covers(c.wind_speed, c.duration, setup.turbine.rotor_diameter)
     keys = [store.key_for(setup.key_spec(c)) for c in cases]
     todo = [i for i, k in enumerate(keys) if not store.contains(k) or store.get(k) is None]
     todo_unique = list(dict.fromkeys(keys[i] for i in todo))  # the same case twice runs once

@@ -30,8 +30,12 @@ from tlac_core.turbine.model import TurbineModel
 
 __all__ = ["MODEL_VERSION", "Setup", "default_setup"]
 
-#: Bump when a change to the physics or the controllers changes results of unchanged inputs.
-MODEL_VERSION = 3
+#: Bump when a change to the physics or the controllers changes results of unchanged inputs, then
+#: re-record GOLDEN_RUN (``python -m tlac_core.simulation.golden``; tests/core/simulation/
+#: test_golden_run.py fails when the physics changed and this was not bumped).
+MODEL_VERSION = 4
+#: (MODEL_VERSION it was recorded with, digest of the golden run's stored channels).
+GOLDEN_RUN = (4, "")
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,7 @@ class Setup:
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
         """The stages of a batch, in the order the engine runs them: the wind-condition estimator
         (recorded in every run), then the baseline controller."""
+        self.check_calibration()
         return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
                 BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
 
@@ -93,6 +98,28 @@ class Setup:
             "n_elements": self.n_elements,
             "model_version": MODEL_VERSION,
         }
+
+    @functools.cached_property
+    def calibration_digest(self) -> str:
+        """Short hash of what the estimator calibration depends on: everything of
+        :meth:`descriptor` except the calibration itself (no cycle), the turbulence box and the
+        derating strategy and the supervisor (the calibration runs are deterministic, baseline, at
+        full power)."""
+        d = {"turbine": self.turbine.digest, "baseline": to_dict(self.controller, edge=False),
+             "simulation": to_dict(self.sim, edge=False), "site": to_dict(self.site, edge=False),
+             "estimator": self.estimator.settings(), "n_elements": self.n_elements, "model_version": MODEL_VERSION}
+        return hashlib.sha256(canonical_json(d).encode()).hexdigest()[:12]
+
+    def check_calibration(self) -> None:
+        """Raise :class:`ConfigError` when the estimator calibration is in use but was fitted for
+        another setup (or does not say for which): never a silent use of a stale table."""
+        est = self.estimator
+        if not est.calibrate or est.is_identity or est.setup_digest == self.calibration_digest:
+            return
+        raise ConfigError("estimator.setup_digest", est.setup_digest,
+                          f"{self.calibration_digest!r}, the calibration digest of this setup: the estimator "
+                          "calibration was fitted for another turbine, controller, simulation or model version; "
+                          "refit it with `tlac calibrate` (or set estimator calibrate = false)")
 
     @functools.cached_property
     def digest(self) -> str:

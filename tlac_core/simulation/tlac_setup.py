@@ -43,6 +43,7 @@ class TlacSetup(Setup):
         return "tlac"
 
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
+        self.check_calibration()
         return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
                 TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
                 BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]

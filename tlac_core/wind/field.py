@@ -21,6 +21,7 @@ from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
 from tlac_core.wind.boxes import iter_unit_boxes
+from tlac_core.wind.deterministic import ALPHA, N_TERMS, case_terms, deterministic_table
 
 __all__ = ["WindField"]
 
@@ -51,7 +52,10 @@ class WindField:
     arrays (e.g. memory maps); ``box``: their BoxConfig; per case (shape (n,)): ``box_index``
     into ``boxes``, mean hub ``wind_speed`` U [m/s], turbulence scale ``sigma_u`` [m/s] (the unit
     box is multiplied by it), ``direction`` theta [rad]; ``hub_height`` [m] above ground and the
-    power-law ``shear_exponent`` [-] of the mean profile.
+    power-law ``shear_exponent`` [-] of the mean profile. ``deterministic`` (optional, shape
+    (n, N_TERMS), from :func:`tlac_core.wind.deterministic.deterministic_table`) adds per case a
+    profile exponent (overriding ``shear_exponent``), linear shears and the IEC EOG/EWS events
+    to the mean wind.
 
     The boxes are copied once into an internal node-major layout, 4 float32 per node (u, v, w and
     padding; 1/3 more memory than the boxes), so that a corner's components share a cache line;
@@ -60,7 +64,7 @@ class WindField:
     """
 
     def __init__(self, boxes, box: BoxConfig, box_index, wind_speed, sigma_u, direction,
-                 hub_height: float, shear_exponent: float = 0.2):
+                 hub_height: float, shear_exponent: float = 0.2, deterministic=None):
         self.box = box
         bi = np.asarray(box_index)
         n = bi.shape[0] if bi.ndim == 1 else -1
@@ -73,6 +77,15 @@ class WindField:
         if not (math.isfinite(shear_exponent) and 0.0 <= shear_exponent <= 1.0):
             raise ConfigError("shear_exponent", shear_exponent, "a number >= 0 and <= 1")
         self.shear_exponent = float(shear_exponent)
+        # deterministic terms (issue 16): one table row per case, the exponent in column ALPHA
+        if deterministic is None:
+            deterministic = np.zeros((n, N_TERMS))
+            deterministic[:, ALPHA] = self.shear_exponent
+        det = np.ascontiguousarray(deterministic, dtype=float)
+        if det.shape != (n, N_TERMS) or not np.all(np.isfinite(det)):
+            raise ConfigError("deterministic", f"array of shape {det.shape}",
+                              f"finite values of shape ({n}, {N_TERMS})")
+        self.deterministic = det
         nb = len(boxes)
         if bi.min() < 0 or bi.max() >= nb:
             raise ConfigError("box_index", box_index, f"integers >= 0 and < {nb} (the number of boxes)")
@@ -109,13 +122,22 @@ class WindField:
         cases = list(cases)
         if not cases or not all(isinstance(c, Case) for c in cases):
             raise ConfigError("cases", cases, "a non-empty sequence of Case")
-        box.check_covers(max(c.wind_speed for c in cases), max(c.duration for c in cases), rotor_diameter)
-        seeds = sorted({c.seed for c in cases})
+        det = deterministic_table(cases, site.shear_exponent, rotor_diameter, hub_height)
+        turbulent = [c for c in cases if not c.deterministic]
+        if turbulent:
+            box.check_covers(max(c.wind_speed for c in turbulent), max(c.duration for c in turbulent), rotor_diameter)
+        else:  # deterministic cases only: one short all-zero box of the same cross-section (sigma 0)
+            box.check_covers(1.0, 1.0, rotor_diameter)
+            box = box.replace(nx=16)
+        seeds = sorted({c.seed for c in turbulent})
         where = {s: i for i, s in enumerate(seeds)}
-        units = [arr for _, arr in iter_unit_boxes(box, seeds, hub_height, cache_dir)]  # memory maps
-        return cls(units, box, np.array([where[c.seed] for c in cases]), [c.wind_speed for c in cases],
-                   [iec.case_sigma(c) for c in cases], [c.direction for c in cases], hub_height,
-                   site.shear_exponent)
+        if seeds:
+            units = [arr for _, arr in iter_unit_boxes(box, seeds, hub_height, cache_dir)]  # memory maps
+        else:
+            units = [np.zeros((3, box.nx, box.ny, box.nz), np.float32)]
+        return cls(units, box, np.array([where.get(c.seed, 0) if not c.deterministic else 0 for c in cases]),
+                   [c.wind_speed for c in cases], [0.0 if c.deterministic else iec.case_sigma(c) for c in cases],
+                   [c.direction for c in cases], hub_height, site.shear_exponent, det)
 
     # -- geometry ---------------------------------------------------------------------------
 
@@ -137,11 +159,11 @@ class WindField:
         """View (nx, ny, nz) of component ``c`` (0 u, 1 v, 2 w) of unit box ``b`` [-]."""
         return self._nodes[b, :-1, :, :, c]
 
-    def profile_factor(self, z) -> np.ndarray:
+    def profile_factor(self, z, case: int | None = None) -> np.ndarray:
         """Mean-profile shape (1 + z/z_hub)^alpha [-] at heights ``z`` [m] relative to the hub
-        (zero at and below the ground)."""
+        (zero at and below the ground), with the exponent of ``case`` (default: the field's)."""
         ratio = np.maximum(np.asarray(z, dtype=float) * self._inv_zh + 1.0, 0.0)
-        return ratio**self.shear_exponent
+        return ratio ** (self.shear_exponent if case is None else self.deterministic[case, ALPHA])
 
     # -- the hot path -----------------------------------------------------------------------
 
@@ -167,13 +189,14 @@ class WindField:
         out = np.empty((3, n, x.shape[1]))
         b = self.box
         _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
-                       self._sin, b.dx, b.dy, b.dz, self._inv_zh, self.shear_exponent, out)
+                       self._sin, b.dx, b.dy, b.dz, self._inv_zh, self.deterministic, out)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
 @numba.njit(cache=True, nogil=True)
-def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, alpha, out):
+def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, det, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
+    ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic).
 
     ``nodes`` (n_boxes, nx + 1, ny, nz, 4) float32 holds u, v, w of each node with plane nx a
     copy of plane 0, so the periodic wrap needs only the lower corner modulo nx."""
@@ -185,6 +208,8 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
         bi = box_index[c]
         ct, st = cos_t[c], sin_t[c]
         shift = speed[c] * t[c] / dx
+        alpha = det[c, 0]
+        gust, d_v, d_h = case_terms(det[c], t[c])
         for p in range(x.shape[1]):
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
@@ -215,6 +240,7 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
                     vel2 = val
             ratio = max(zr * inv_zh + 1.0, 0.0)
             prof = speed[c] * (ratio**alpha if alpha != 0.0 else 1.0)
+            prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame
             out[0, c, p] = sigma[c] * (vel0 * ct - vel1 * st) + prof * ct
             out[1, c, p] = sigma[c] * (vel0 * st + vel1 * ct) + prof * st
             out[2, c, p] = sigma[c] * vel2

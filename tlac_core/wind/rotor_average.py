@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from tlac_core.schema import ConfigError
+from tlac_core.wind.deterministic import deterministic_terms
 
 if TYPE_CHECKING:
     from tlac_core.wind.field import WindField
@@ -113,7 +114,8 @@ _PLANE_FITS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # field ->
 
 def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Per unit box and x-plane, the fit (3 coefficients) of its u and v over the disk nodes:
-    (n_boxes, 2, nx, 3); and the fit of the mean-profile shape (3,). Cached on the field."""
+    (n_boxes, 2, nx, 3); and the fit of each case's mean-profile shape (n_cases, 3). Cached on
+    the field."""
     cache = _PLANE_FITS.setdefault(field, {})
     if radius in cache:
         return cache[radius]
@@ -129,8 +131,9 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
             for x0 in range(0, nx, 1024):  # float32 BLAS on contiguous slabs
                 slab = np.ascontiguousarray(comp[x0:x0 + 1024]).reshape(-1, wmat.shape[0])
                 fits[b, c, x0:x0 + 1024] = slab @ wmat
-    prof = field.profile_factor(np.broadcast_to(z[None, :], mask.shape))
-    mean_fit = np.tensordot(w, prof, axes=([1, 2], [0, 1]))
+    zz = np.broadcast_to(z[None, :], mask.shape)
+    mean_fit = np.stack([np.tensordot(w, field.profile_factor(zz, c), axes=([1, 2], [0, 1]))
+                         for c in range(field.n_cases)])
     cache[radius] = (fits, mean_fit)
     return cache[radius]
 
@@ -142,8 +145,9 @@ def rotor_average(field: WindField, times, radius: float) -> LinearShear:
 
     The fit is linear in the field, so each box x-plane is fitted once (then cached per radius),
     interpolated linearly to box x = U t, scaled by sigma_u, rotated by theta (u_r mixes u and v)
-    and added to the constant fit of the mean profile - exactly the fit of the trilinearly
-    sampled field at those nodes."""
+    and added to the constant fit of the mean profile and the deterministic terms (a uniform
+    gust and linear shears, fitted exactly) - exactly the fit of the trilinearly sampled field
+    at those nodes."""
     real = isinstance(radius, numbers.Real) and not isinstance(radius, bool)
     if not (real and math.isfinite(radius) and radius > 0):
         raise ConfigError("radius", radius, "a finite number > 0 m")
@@ -164,6 +168,8 @@ def rotor_average(field: WindField, times, radius: float) -> LinearShear:
     fu = fits[b, 0, i0] * (1.0 - a) + fits[b, 0, i1] * a  # (n, T, 3)
     fv = fits[b, 1, i0] * (1.0 - a) + fits[b, 1, i1] * a
     c, s = np.cos(field.direction)[:, None, None], np.sin(field.direction)[:, None, None]
-    sig, u_mean = field.sigma_u[:, None, None], field.wind_speed[:, None, None] * mean_fit
+    sig, u_mean = field.sigma_u[:, None, None], field.wind_speed[:, None, None] * mean_fit[:, None, :]
+    gust, d_v, d_h = deterministic_terms(field.deterministic, t)  # (n, T) each
+    u_mean = u_mean + np.stack([gust, d_h, d_v], axis=-1)
     coef = c * (u_mean + sig * fu) - s * sig * fv
     return LinearShear(coef[..., 0], coef[..., 1], coef[..., 2])

@@ -98,7 +98,14 @@ def test_calibration_offsets_are_mean_errors_and_switchable():
     assert np.all(cfg.replace(calibrate=False).offsets(np.array([12.4]))[0] == 0.0)
 
 
-def test_packaged_calibration_loads():
+def test_packaged_calibration_loads_and_fits_the_default_setup():
+    """The packaged table covers 4-25 m/s, reads the raw U_eff high (unmodelled loads) and was
+    fitted for the default setup (else `tlac calibrate` must be rerun: see README)."""
+    from tlac_core.simulation.setup import default_setup
+
     cfg = load_estimator_config()
-    assert cfg.calibrate and len(cfg.wind_speeds) >= 4
-    assert all(0.0 < o < 2.0 for o in cfg.offset_u_eff)  # the raw estimate reads high (unmodelled loads)
+    assert cfg.calibrate and len(cfg.wind_speeds) >= 22
+    assert all(0.0 < o < 3.5 for o in cfg.offset_u_eff)
+    setup = default_setup()
+    assert cfg.setup_digest == setup.calibration_digest, "stale calibration: run `tlac calibrate`"
+    setup.check_calibration()
