@@ -52,7 +52,7 @@ def run_list(args) -> int:
 def file_stem(label: str) -> str:
     """A file name from a case label: 'm/s' becomes 'mps', blanks '_', anything else outside
     [A-Za-z0-9+-.] '_' (``NTM 12 m/s s1 +0deg`` -> ``NTM_12mps_s1_+0deg``)."""
-    return re.sub(r"[^A-Za-z0-9+\-.]", "_", label.replace("m/s", "mps").replace(" ", "_"))
+    return re.sub(r"[^A-Za-z0-9+\-.]", "_", label.replace(" m/s", "mps").replace(" ", "_"))
 
 
 def _export_setup(args, store, cases):

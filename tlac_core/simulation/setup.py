@@ -35,7 +35,7 @@ __all__ = ["MODEL_VERSION", "Setup", "default_setup"]
 #: test_golden_run.py fails when the physics changed and this was not bumped).
 MODEL_VERSION = 4
 #: (MODEL_VERSION it was recorded with, digest of the golden run's stored channels).
-GOLDEN_RUN = (4, "")
+GOLDEN_RUN = (4, "b79ed318f23645d6")
 
 
 @dataclass(frozen=True)
