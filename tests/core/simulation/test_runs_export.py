@@ -2,7 +2,6 @@
 named by its label, time_s and every stored channel, and the estimate of an imposed shear."""
 
 import csv
-import json
 
 import numpy as np
 import pytest

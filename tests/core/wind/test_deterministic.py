@@ -50,8 +50,8 @@ def test_ews_amplitude_and_shape_by_hand():
 BOX = BoxConfig(nx=16, ny=32, nz=32, dx=1.2, dy=6.0, dz=6.0)
 
 
-def field_of(cases, site=SiteConfig()):
-    return WindField.for_cases(cases, BOX, site, ZH, cache_dir=None, rotor_diameter=D)
+def field_of(cases):
+    return WindField.for_cases(cases, BOX, SiteConfig(), ZH, cache_dir=None, rotor_diameter=D)
 
 
 def test_steady_linear_shear_field_and_its_rotor_average():
