@@ -27,10 +27,8 @@ above 60 m). Times t are measured from the event start (``Case.event_start``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 
 from tlac_core.config import DETERMINISTIC_MODELS, EOG_PERIOD, EWS_PERIOD, Case
@@ -39,6 +37,9 @@ from tlac_core.wind import iec
 
 __all__ = ["EOG_PERIOD", "EWS_PERIOD", "EWS_BETA", "extreme_wind_speeds", "eog_gust_amplitude", "eog_offset",
            "ews_amplitude", "ews_shear", "deterministic_table", "deterministic_terms", "N_TERMS"]
+
+# The sampling kernel evaluates the same terms compiled (tlac_core.wind.field._case_terms: kept in
+# that file because numba's on-disk cache does not notice changes to functions of other modules).
 
 #: EWS parameter beta [-] (6.3.2.6).
 EWS_BETA = 6.4
@@ -124,24 +125,6 @@ def deterministic_table(cases: Sequence[Case], site_exponent: float, rotor_diame
     if not np.all(np.isfinite(out)):
         raise ConfigError("cases", "non-finite deterministic inflow", "finite case parameters")
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def case_terms(row, t):
-    """(g [m/s], delta_v [1/s], delta_h [1/s]) of one table row at absolute time ``t`` [s]."""
-    kind = row[3]
-    g = 0.0
-    dv = row[1]
-    dh = row[2]
-    if kind > 0.5:
-        tau = t - row[4]
-        period = row[5]
-        if 0.0 <= tau <= period:
-            c = 1.0 - math.cos(2.0 * math.pi * tau / period)
-            g = -0.37 * row[6] * math.sin(3.0 * math.pi * tau / period) * c
-            dv += row[7] * c
-            dh += row[8] * c
-    return g, dv, dh
 
 
 def deterministic_terms(table: np.ndarray, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

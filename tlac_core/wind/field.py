@@ -21,7 +21,7 @@ from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
 from tlac_core.wind.boxes import iter_unit_boxes
-from tlac_core.wind.deterministic import ALPHA, N_TERMS, case_terms, deterministic_table
+from tlac_core.wind.deterministic import ALPHA, N_TERMS, deterministic_table
 
 __all__ = ["WindField"]
 
@@ -194,6 +194,25 @@ class WindField:
 
 
 @numba.njit(cache=True, nogil=True)
+def _case_terms(row, t):
+    """(gust [m/s], delta_v [1/s], delta_h [1/s]) of one row of a deterministic_table at time ``t``
+    [s]: tlac_core.wind.deterministic.deterministic_terms, compiled (here, beside the kernel that
+    inlines it: numba's cache would not see a change made in another file)."""
+    g = 0.0
+    dv = row[1]
+    dh = row[2]
+    if row[3] > 0.5:  # an EOG or EWS event
+        tau = t - row[4]
+        period = row[5]
+        if 0.0 <= tau <= period:
+            c = 1.0 - math.cos(2.0 * math.pi * tau / period)
+            g = -0.37 * row[6] * math.sin(3.0 * math.pi * tau / period) * c
+            dv += row[7] * c
+            dh += row[8] * c
+    return g, dv, dh
+
+
+@numba.njit(cache=True, nogil=True)
 def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, det, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
     ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic).
@@ -209,7 +228,7 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
         ct, st = cos_t[c], sin_t[c]
         shift = speed[c] * t[c] / dx
         alpha = det[c, 0]
-        gust, d_v, d_h = case_terms(det[c], t[c])
+        gust, d_v, d_h = _case_terms(det[c], t[c])
         for p in range(x.shape[1]):
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)

@@ -45,8 +45,11 @@ def test_steady_shear_estimate_through_simulate_and_export(tmp_path, capsys):
     stored = sorted(k for e in Store(store).entries() for k in Store(store).get(e["key"]).arrays if k != "time")
     n_entries = len(list(Store(store).entries()))
     assert files == sorted(f"steady_{u}mps_dv+0.03_dh+0_+0deg.csv" for u in (8, 12, 16, 20))
+    entries = {e["summary"]["wind_speed"]: Store(store).get(e["key"]) for e in Store(store).entries()}
     for u in (8, 12, 16, 20):
         header, data = read_csv(out / f"steady_{u}mps_dv+0.03_dh+0_+0deg.csv")
+        for name in ("rotor_speed", "est_delta_v", "pitch"):  # the stored samples, in order
+            np.testing.assert_allclose(data[:, header.index(name)], entries[float(u)][name], rtol=1e-8, atol=1e-12)
         assert header[0] == "time_s" and {"est_delta_v", "delta_v", "rotor_speed", "est_delta_h"} <= set(header)
         assert sorted(header[1:] * n_entries) == stored  # every stored channel, by its stored name
         col = {name: data[:, i] for i, name in enumerate(header)}
