@@ -69,6 +69,10 @@ def test_export_errors(tmp_path, capsys):
     assert main(args) == 2  # nothing simulated yet
     err = capsys.readouterr().err
     assert "tlac simulate" in err and not (tmp_path / "o").exists()
+    assert main([*args, "--controller", "tlac"]) == 2  # its thresholds need the stored baseline runs
+    assert "tlac simulate" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    assert main([*args, "--params", "p.toml"]) == 2
+    assert "--params" in capsys.readouterr().err
 
 
 def test_file_stem():
