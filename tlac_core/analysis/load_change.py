@@ -118,9 +118,10 @@ def _loads(estimator: str, x: np.ndarray, p: np.ndarray, start=None) -> np.ndarr
 
 def paired_change(base, tlac, groups, probabilities: Sequence[float] = (0.1, 0.01), estimator: str = "gumbel",
                   *, n_boot: int = 200, seed: int | np.random.Generator = 0, confidence: float = 0.9,
-                  channel: str = "") -> LoadChange:
+                  channel: str = "", fits: tuple | None = None) -> LoadChange:
     """Change of L(p) from ``base`` to ``tlac`` (paired block maxima [N m], same order) with the
-    paired bootstrap over ``groups`` (the seed of each block)."""
+    paired bootstrap over ``groups`` (the seed of each block). ``fits``: the full samples'
+    (baseline, TLAC) parameters of ``estimator`` when already fitted."""
     if estimator not in ESTIMATORS:
         raise ConfigError("estimator", estimator, "one of " + ", ".join(ESTIMATORS))
     xb, xt, g = np.asarray(base, float).ravel(), np.asarray(tlac, float).ravel(), np.asarray(groups).ravel()
@@ -138,7 +139,7 @@ def paired_change(base, tlac, groups, probabilities: Sequence[float] = (0.1, 0.0
         raise ConfigError("groups", labels.tolist(), "at least 2 distinct seeds for the bootstrap (or n_boot=0)")
     start_b = start_t = None
     if estimator != "empirical":
-        start_b, start_t = fit_extremes(xb, estimator), fit_extremes(xt, estimator)
+        start_b, start_t = fits if fits is not None else (fit_extremes(xb, estimator), fit_extremes(xt, estimator))
         lb, lt = np.atleast_1d(isf(estimator, p, start_b)), np.atleast_1d(isf(estimator, p, start_t))
     else:
         lb, lt = _loads(estimator, xb, p), _loads(estimator, xt, p)
@@ -182,10 +183,11 @@ def evaluate_loads(baseline: Extremes, tlac: Extremes, probabilities: Sequence[f
     channels = [c for c in baseline.channels if c in tlac.channels]
     if not channels:
         raise ConfigError("tlac", tlac.channels, "extremes sharing a channel with the baseline")
-    chosen = {}
+    chosen, pooled_fits = {}, {}
     for c in channels:
         xb, _, _ = paired_blocks(baseline, tlac, c)
-        chosen[c] = better_fit(fit_tails(xb)) if distribution == "auto" else distribution
+        pooled_fits[c] = fit_tails(xb)
+        chosen[c] = better_fit(pooled_fits[c]) if distribution == "auto" else distribution
     models = set(baseline.table["model"])
     out: dict[str, dict[str, LoadEvaluation]] = {}
     for subset in subsets:
@@ -196,10 +198,12 @@ def evaluate_loads(baseline: Extremes, tlac: Extremes, probabilities: Sequence[f
         for c in channels:
             xb, xt, g = paired_blocks(baseline, tlac, c, model)
             kw = dict(n_boot=n_boot, seed=seed, confidence=confidence, channel=c)
-            fb, ft = fit_tails(xb), fit_tails(xt)
+            fb = pooled_fits[c] if model is None else fit_tails(xb)
+            ft = fit_tails(xt)
+            d = chosen[c]
             out[subset][c] = LoadEvaluation(
-                channel=c, subset=subset, fits_baseline=fb, fits_tlac=ft, chosen=chosen[c],
-                fitted=paired_change(xb, xt, g, probabilities, chosen[c], **kw),
+                channel=c, subset=subset, fits_baseline=fb, fits_tlac=ft, chosen=d,
+                fitted=paired_change(xb, xt, g, probabilities, d, fits=(fb[d].params, ft[d].params), **kw),
                 empirical=paired_change(xb, xt, g, probabilities, "empirical", **kw),
                 better_here=better_fit(fb))
     return out

@@ -14,8 +14,8 @@ The better fit is the lower AIC: GEV nests Gumbel (c = 0), so GEV wins only when
 parameter raises ln L by more than 1 (for nested models, a likelihood-ratio test at about 16 %).
 
 Bootstrap refits (:func:`refit`) use the same maximum-likelihood estimator warm-started from the
-full-sample fit (Nelder-Mead on scipy's own ``nnlf``): about 3x faster than a cold
-``genextreme.fit``, which matters with hundreds of resamples per load.
+full-sample fit (Nelder-Mead on genextreme's log-likelihood written out in numpy): about 10x
+faster than a cold ``genextreme.fit``, which matters with hundreds of resamples per load.
 """
 
 from __future__ import annotations
@@ -103,6 +103,20 @@ def better_fit(fits: dict[str, TailFit]) -> str:
     return "gev" if fits["gev"].aic < fits["gumbel"].aic else "gumbel"
 
 
+def _gev_nll(theta: np.ndarray, z: np.ndarray) -> float:
+    """Negative log-likelihood of scipy's genextreme at (c, loc, ln scale): with y = (z - loc) /
+    scale, -ln f = ln scale + (1 - c y)^(1/c) - (1/c - 1) ln(1 - c y) (Gumbel in the limit c -> 0)."""
+    c, loc, log_s = float(theta[0]), float(theta[1]), float(theta[2])
+    y = (z - loc) / math.exp(log_s)
+    if abs(c) < 1e-9:
+        return float(z.size * log_s + np.sum(y) + np.sum(np.exp(-y)))
+    t = 1.0 - c * y
+    if np.any(t <= 0):
+        return np.inf
+    lt = np.log(t)
+    return float(z.size * log_s + np.sum(np.exp(lt / c)) - (1.0 / c - 1.0) * np.sum(lt))
+
+
 def refit(values, distribution: str, start: tuple[float, ...]) -> tuple[float, ...]:
     """Maximum-likelihood refit of a resample, warm-started at ``start`` (a fit of the full
     sample, scipy's parameters). Same estimator as :func:`fit_tails`, for the bootstrap."""
@@ -110,21 +124,15 @@ def refit(values, distribution: str, start: tuple[float, ...]) -> tuple[float, .
     if distribution == "gumbel":
         return fit_extremes(x, "gumbel")  # scipy solves the Gumbel likelihood equations directly
     from scipy import optimize
-    d = _dist("gev")
     mu, sd = float(x.mean()), float(x.std())
     z = (x - mu) / sd
     c0, loc0, scale0 = start
     theta0 = np.array([c0, (loc0 - mu) / sd, math.log(scale0 / sd)])
-
-    def nll(theta):
-        v = d.nnlf((theta[0], theta[1], math.exp(theta[2])), z)
-        return v if np.isfinite(v) else 1e300
-
+    if not np.isfinite(_gev_nll(theta0, z)):
+        return fit_extremes(x, "gev")  # the start lies outside this resample's support
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        if not np.isfinite(d.nnlf((theta0[0], theta0[1], math.exp(theta0[2])), z)):
-            return fit_extremes(x, "gev")  # the start lies outside this resample's support
-        r = optimize.minimize(nll, theta0, method="Nelder-Mead",
+        r = optimize.minimize(_gev_nll, theta0, args=(z,), method="Nelder-Mead",
                               options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000})
     c, loc, log_scale = r.x
     return (float(c), mu + sd * float(loc), sd * math.exp(float(log_scale)))

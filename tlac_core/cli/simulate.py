@@ -8,6 +8,7 @@ import sys
 
 from tlac_core.cli._common import add_cache_dir, add_machine_args, number, open_store, progress_bar
 from tlac_core.cli._output import print_json
+from tlac_core.cli._tlac import add_preset_args, add_threshold_args
 from tlac_core.schema import ConfigError
 
 EXECUTORS = ("local", "process", "dask")
@@ -19,6 +20,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--set", dest="case_set", default="reference", help="'reference' or a case-matrix TOML file")
     p.add_argument("--controller", default="baseline", help="baseline or tlac")
     p.add_argument("--params", default=None, help="TLAC parameters TOML (with --controller tlac)")
+    add_preset_args(p)
+    add_threshold_args(p)
     p.add_argument("--executor", default="local", help="local (this process), process (a pool) or dask")
     p.add_argument("--workers", default=None, help="worker processes for process/dask (default: CPU count)")
     p.add_argument("--dask-scheduler", default=None, help="address of a running Dask scheduler (default: a "
@@ -72,7 +75,7 @@ def run(args) -> int:
     workers = None if args.workers is None else number("--workers", args.workers, int, 1, 256)
     case_set = resolve_case_set(args.case_set)
     base = baseline_setup(args)
-    params = load_params(args.params) if args.controller == "tlac" else None
+    params = load_params(args.params, args.preset) if args.controller == "tlac" else None
     store = open_store(args)
     cases = case_set.cases()
     show = sys.stderr.isatty() or not args.json
@@ -81,10 +84,11 @@ def run(args) -> int:
         if params is None:
             summary = run_cases(cases, base, store, executor=ex, progress=update)
         else:
-            run = run_tlac(store, params, cases, base, executor=ex, progress=update)
+            run = run_tlac(store, params, cases, base, executor=ex, progress=update, thresholds=args.thresholds)
             summary = run.tlac_summary
             if run.baseline_summary.computed and not args.json:
-                print(f"baseline: {run.baseline_summary.computed} case(s) computed for the thresholds")
+                print(f"baseline: {run.baseline_summary.computed} case(s) computed; thresholds {run.threshold_mode} "
+                      f"(seeds {', '.join(map(str, run.threshold_seeds))})")
     d = summary.as_dict()
     if args.json:
         print_json(d)

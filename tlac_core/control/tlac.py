@@ -31,7 +31,8 @@ from tlac_core.control.stage import Signals
 from tlac_core.schema import ConfigError, Params, param
 from tlac_core.turbine.sensors import Channel
 
-__all__ = ["TlacParams", "ThresholdTable", "TlacSupervisor", "psp_law", "combine_setpoints", "long_mode_update",
+__all__ = ["TlacParams", "PRESETS", "preset", "preset_of", "ThresholdTable", "TlacSupervisor", "psp_law",
+           "combine_setpoints", "long_mode_update",
            "hold_long", "upper_bounds", "SUPERVISOR_CHANNELS", "FILTER_DAMPING"]
 
 #: Damping of the supervisor's estimate filters (the paper: 0.7).
@@ -78,6 +79,29 @@ class TlacParams(Params):
     def uses(self) -> tuple[str, ...]:
         """The statistics used: ('mean',), ('std',) or both."""
         return ("mean", "std") if self.statistics == "both" else (self.statistics,)
+
+
+#: Named parameter sets (TlacParams keyword arguments, SI; unnamed fields at their defaults).
+#: ``paper``: the method's authors' evaluation, the set-point drops to p_lim almost as soon as a
+#: statistic crosses its threshold (delta_UB = 1.05 x threshold) and no long-buffer mode.
+#: ``default``: this workbench's defaults (a gentle law, delta_UB = 1.5 x threshold, long buffer on).
+PRESETS: dict[str, dict] = {
+    "paper": {"quantile": 0.8, "p_lim": 0.8, "ub_mode": "factor", "ub_factor": 1.05, "t_bs": 60.0,
+              "long_buffer": False},
+    "default": {},
+}
+
+
+def preset(name: str) -> TlacParams:
+    """The parameter set of preset ``name`` (one of :data:`PRESETS`)."""
+    if name not in PRESETS:
+        raise ConfigError("preset", name, "one of " + ", ".join(PRESETS))
+    return TlacParams(**PRESETS[name])
+
+
+def preset_of(params: TlacParams) -> str | None:
+    """The name of the preset ``params`` equals, or None."""
+    return next((name for name in PRESETS if preset(name) == params), None)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ from pathlib import Path
 from tlac_core.config import TURBINE_CLASSES, TURBULENCE_CLASSES, TURBULENCE_MODELS, Case
 from tlac_core.schema import ConfigError, Params, load_toml, param
 
-__all__ = ["CaseSet", "reference_set", "load_case_set", "MAX_CASES", "resolve_case_set"]
+__all__ = ["CaseSet", "reference_set", "load_case_set", "MAX_CASES", "resolve_case_set", "study_set",
+           "threshold_set", "NAMED_SETS", "THRESHOLD_SEED_START", "THRESHOLD_BAND"]
 
 #: Largest case matrix accepted (about 30 min of 2-core compute per 1,000 cases).
 MAX_CASES = 2000
@@ -87,6 +88,43 @@ def reference_set() -> CaseSet:
     return CaseSet()
 
 
+def study_set() -> CaseSet:
+    """The reference set with 12 seeds per (model, wind speed), four per direction: 72 cases,
+    216 segments of 100 s per DLC, so p = 0.01 per segment is resolved per DLC (2/n <= 0.01)."""
+    return CaseSet(name="study", seeds=tuple(range(1, 13)))
+
+
+#: The threshold set's seeds start here (above every seed of the reference and study sets).
+THRESHOLD_SEED_START = 101
+#: Wind speeds [m/s] every threshold set holds: the ends of the default active band [U_LB, U_UB].
+THRESHOLD_BAND = (8.0, 16.0)
+
+
+def threshold_set(evaluation: CaseSet | None = None, n_seeds: int = 6) -> CaseSet:
+    """The set TLAC thresholds are fitted on for ``evaluation`` (default: the reference set):
+    the same models, classes, directions, pairing and durations; the evaluation's wind speeds
+    plus :data:`THRESHOLD_BAND` (so the band is covered without holding a threshold beyond the
+    last bin); ``n_seeds`` seeds from :data:`THRESHOLD_SEED_START` up, skipping any seed of the
+    evaluation set (so the two are disjoint). ``n_seeds`` is rounded up to a multiple of the
+    number of directions with block pairing."""
+    ev = evaluation or reference_set()
+    k = len(ev.directions) if ev.direction_pairing == "blocks" else 1
+    n = -(-n_seeds // k) * k
+    seeds, s = [], THRESHOLD_SEED_START
+    while len(seeds) < n:
+        if s not in ev.seeds:
+            seeds.append(s)
+        s += 1
+    speeds = tuple(sorted({round(float(u), 6) for u in (*ev.wind_speeds, *THRESHOLD_BAND)}))
+    return CaseSet(name=f"threshold({ev.name})", models=ev.models, turbulence_classes=ev.turbulence_classes,
+                   turbine_class=ev.turbine_class, wind_speeds=speeds, seeds=tuple(seeds), directions=ev.directions,
+                   direction_pairing=ev.direction_pairing, duration=ev.duration, transient=ev.transient)
+
+
+#: Sets known by name on the command line and in the app.
+NAMED_SETS = {"reference": reference_set, "study": study_set, "threshold": threshold_set}
+
+
 def load_case_set(path: str | Path) -> CaseSet:
     """Read a case matrix from TOML: keys of :class:`CaseSet` at the top level or in a
     ``[cases]`` table."""
@@ -104,5 +142,6 @@ def load_case_set(path: str | Path) -> CaseSet:
 
 
 def resolve_case_set(name_or_path: str) -> CaseSet:
-    """``reference`` or a TOML file path."""
-    return reference_set() if name_or_path == "reference" else load_case_set(name_or_path)
+    """A name of :data:`NAMED_SETS` (``reference``, ``study``, ``threshold``) or a TOML file path."""
+    named = NAMED_SETS.get(name_or_path)
+    return named() if named is not None else load_case_set(name_or_path)

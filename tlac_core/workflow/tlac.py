@@ -9,6 +9,7 @@ from tlac_core.analysis.coherence import estimation_coherence
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.thresholds import ThresholdResult, compute_thresholds
 from tlac_core.control.tlac import TlacParams
+from tlac_core.schema import ConfigError
 from tlac_core.simulation.setup import Setup
 from tlac_core.simulation.tlac_setup import TlacSetup
 
@@ -50,7 +51,8 @@ def prepare_tlac(params: TlacParams, baseline_setup: Setup, baseline: RunData,
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class TlacRun:
-    """Baseline and TLAC runs of one case set with one parameter set, and the open-loop replay."""
+    """Baseline and TLAC runs of one case set with one parameter set, the open-loop replay, and
+    what the evaluation needs besides: the threshold set's runs and the actuator ceiling."""
 
     baseline: RunData
     prepared: PreparedTlac
@@ -58,44 +60,99 @@ class TlacRun:
     replay: object  #: tlac_core.analysis.replay.ReplayResult
     baseline_summary: object = None  #: RunSummary of the baseline phase
     tlac_summary: object = None  #: RunSummary of the closed-loop phase (None without it)
+    threshold_mode: str = "held-out"  #: "held-out" or "in-sample"
+    threshold_seeds: tuple[int, ...] = ()
+    evaluation_seeds: tuple[int, ...] = ()
+    threshold_runs: RunData | None = None  #: baseline runs the thresholds came from
+    ceiling: RunData | None = None  #: closed-loop runs of the actuator ceiling
+    ceiling_setup: TlacSetup | None = None
+    wall_s: dict = dataclasses.field(default_factory=dict)  #: wall time per phase [s] (computing only)
 
 
 def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executor=None, progress=None,
              closed_loop: bool = True, cache_dir=None, time_limit: float | None = None,
-             batch_size: int | None = None) -> TlacRun:
-    """Make sure the baseline runs exist, prepare the supervisor from them, replay it, and (with
+             batch_size: int | None = None, thresholds: str = "held-out", threshold_cases=None,
+             ceiling: bool = False) -> TlacRun:
+    """Make sure the baseline runs exist, prepare the supervisor, replay it, and (with
     ``closed_loop``) run the cases with TLAC in the loop. ``progress(done, total)`` counts cases
-    over both phases; ``batch_size`` cases per task (smaller: finer progress on a pool)."""
+    over all phases; ``batch_size`` cases per task (smaller: finer progress on a pool).
+
+    ``thresholds`` "held-out" (default) fits cut-off and thresholds on the baseline runs of
+    ``threshold_cases`` (default :func:`~tlac_core.workflow.evaluation.held_out_cases`; seeds
+    must be disjoint from ``cases``'); "in-sample" on the evaluated cases themselves. With
+    ``ceiling`` the actuator ceiling runs too (closed loop, cached like any run)."""
     from tlac_core.analysis.replay import replay
     from tlac_core.simulation.runner import DEFAULT_BATCH
+    from tlac_core.workflow.evaluation import (
+        THRESHOLD_MODES,
+        ceiling_setup,
+        check_disjoint,
+        held_out_cases,
+        seeds_of,
+    )
     from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases
 
+    if thresholds not in THRESHOLD_MODES:
+        raise ConfigError("thresholds", thresholds, "one of " + ", ".join(THRESHOLD_MODES))
+    if thresholds == "in-sample":
+        if threshold_cases is not None:
+            raise ConfigError("threshold_cases", len(threshold_cases), "None with thresholds='in-sample'")
+        thr_cases = list(cases)
+    else:
+        thr_cases = list(threshold_cases) if threshold_cases is not None else held_out_cases(cases)
+        check_disjoint(thr_cases, cases)
     n = len(cases)
-    todo_base = len(missing_cases(store, baseline_setup, cases))
+    batch = batch_size or DEFAULT_BATCH
+    todo = {"threshold": len(missing_cases(store, baseline_setup, thr_cases)) if thresholds == "held-out" else 0,
+            "baseline": len(missing_cases(store, baseline_setup, cases))}
+    # the closed-loop phases are counted as n until their setups are known
+    total = [todo["threshold"] + todo["baseline"] + (n if closed_loop else 0) + (n if ceiling else 0)]
+    done_before = [0]
 
-    def phase(already: int, todo: int, total: int):
-        """Map run_cases' (done incl. stored, n) onto one bar over both phases."""
+    def phase(size: int, todo_here: int):
+        """Map run_cases' (done incl. stored, size) onto one bar over all phases."""
         if progress is None:
             return None
-        return lambda done, _n: progress(already + done - (n - todo), total)
+        already = done_before[0]
+        done_before[0] += todo_here
+        return lambda done, _n: progress(already + done - (size - todo_here), total[0])
 
     started = time.perf_counter()
+    wall: dict[str, float] = {}
 
     def left():
         return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 1e-3)
 
-    baseline, base_summary = ensure_runs(store, baseline_setup, cases, executor=executor, cache_dir=cache_dir,
-                                         progress=phase(0, todo_base, todo_base + (n if closed_loop else 0)),
-                                         time_limit=left(), batch_size=batch_size or DEFAULT_BATCH)
-    prepared = prepare_tlac(params, baseline_setup, baseline)
+    def run(setup, which, todo_here, case_list):
+        t0 = time.perf_counter()
+        runs, summary = ensure_runs(store, setup, case_list, executor=executor, cache_dir=cache_dir,
+                                    progress=phase(len(case_list), todo_here), time_limit=left(), batch_size=batch)
+        if todo_here:
+            wall[which] = time.perf_counter() - t0
+        return runs, summary
+
+    thr_runs = None
+    if thresholds == "held-out":
+        thr_runs, _ = run(baseline_setup, "threshold_baseline", todo["threshold"], thr_cases)
+    baseline, base_summary = run(baseline_setup, "baseline", todo["baseline"], cases)
+    source = thr_runs if thr_runs is not None else baseline
+    prepared = prepare_tlac(params, baseline_setup, source)
+    # the replay is on the evaluated baseline: its own detector statistics (not the threshold set's)
+    stats = prepared.thresholds.statistics if thr_runs is None else None
     rep = replay(baseline, params, prepared.setup.thresholds, prepared.cutoff,
-                 baseline_setup.turbine.generator.rated_power, statistics=prepared.thresholds.statistics)
+                 baseline_setup.turbine.generator.rated_power, statistics=stats)
     tlac = tlac_summary = None
     if closed_loop:
         todo_tlac = len(missing_cases(store, prepared.setup, cases))
-        tlac, tlac_summary = ensure_runs(store, prepared.setup, cases, executor=executor, cache_dir=cache_dir,
-                                         progress=phase(todo_base, todo_tlac, todo_base + todo_tlac),
-                                         time_limit=left(), batch_size=batch_size or DEFAULT_BATCH)
+        total[0] -= n - todo_tlac
+        tlac, tlac_summary = run(prepared.setup, "tlac", todo_tlac, cases)
     elif not missing_cases(store, prepared.setup, cases):
         tlac = load_runs(store, prepared.setup, cases)
-    return TlacRun(baseline, prepared, tlac, rep, base_summary, tlac_summary)
+    ceil_runs = ceil_setup = None
+    if ceiling:
+        ceil_setup = ceiling_setup(params, baseline_setup, prepared.cutoff)
+        todo_ceil = len(missing_cases(store, ceil_setup, cases))
+        total[0] -= n - todo_ceil
+        ceil_runs, _ = run(ceil_setup, "ceiling", todo_ceil, cases)
+    return TlacRun(baseline, prepared, tlac, rep, base_summary, tlac_summary, thresholds,
+                   tuple(seeds_of(thr_cases)), tuple(seeds_of(cases)), source, ceil_runs, ceil_setup, wall)

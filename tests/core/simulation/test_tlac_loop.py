@@ -20,7 +20,7 @@ def test_replay_and_closed_loop_agree_on_the_first_trigger(tmp_path):
     cases = [Case(model=m, wind_speed=14.0, seed=s, duration=170.0, transient=40.0)
              for m in ("NTM", "ETM") for s in (1, 2)]
     params = TlacParams(t_bs=30.0, t_bl=120.0, quantile=0.6, long_buffer=False)
-    run = run_tlac(Store(tmp_path / "s"), params, cases, setup, cache_dir=tmp_path / "c")
+    run = run_tlac(Store(tmp_path / "s"), params, cases, setup, cache_dir=tmp_path / "c", thresholds="in-sample")
     replay_first = run.replay.first_trigger
     loop = run.tlac
     after = loop.time >= 40.0
@@ -38,7 +38,9 @@ def test_default_tlac_lowers_the_etm_14_tower_extreme(tmp_path):
     NTM derated time fraction is printed (reported, not forced)."""
     setup = default_setup()
     cases = [Case(model=m, wind_speed=14.0, seed=s) for m in ("NTM", "ETM") for s in (1, 2)]
-    run = run_tlac(Store(tmp_path / "s"), TlacParams(), cases, setup, cache_dir=tmp_path / "c")
+    # in-sample: the held-out threshold set (3 speeds x 6 seeds x 2 models) would triple the runs here
+    run = run_tlac(Store(tmp_path / "s"), TlacParams(), cases, setup, cache_dir=tmp_path / "c", thresholds="in-sample")
+    assert run.threshold_mode == "in-sample" and run.threshold_seeds == run.evaluation_seeds == (1, 2)
     etm = (run.baseline.cases["model"] == "ETM").to_numpy()
     after = run.baseline.time >= 100.0
     base_max = run.baseline["tower_base_fa"][etm][:, after].max()
@@ -48,8 +50,8 @@ def test_default_tlac_lowers_the_etm_14_tower_extreme(tmp_path):
           f"derated NTM {fractions['ntm']:.3f}, ETM {fractions['etm']:.3f}")
     assert tlac_max < base_max
     assert fractions["etm"] > fractions["ntm"]
-    rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s)  # the `tlac report --json` object
-    assert set(rep) == {"load_change_pct", "energy_loss_pct", "derated_fraction", "replay_s"}
+    rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s, n_boot=20)  # `tlac report --json`
+    assert {"load_change_pct", "energy_loss_pct", "derated_fraction", "replay_s"} <= set(rep)
     assert set(rep["load_change_pct"]) == {"tower_fa", "blade_flap", "shaft"}
     assert all(set(v) == {"p0.1", "p0.01"} for v in rep["load_change_pct"].values())
     assert set(rep["energy_loss_pct"]) == {"ntm", "etm", "aep"} and rep["energy_loss_pct"]["etm"] > 0

@@ -1,0 +1,170 @@
+"""Held-out threshold sets, the ceiling's setup, presets, and the keys and numbers of the TLAC report."""
+
+import io
+import json
+import math
+from contextlib import redirect_stdout
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tlac_core.analysis.runs import CASE_COLUMNS, RunData
+from tlac_core.cli._output import print_json
+from tlac_core.cli.report import print_text
+from tlac_core.control.tlac import PRESETS, TlacParams, combine_setpoints, preset, preset_of
+from tlac_core.schema import ConfigError
+from tlac_core.simulation.cases import CaseSet, reference_set, resolve_case_set, study_set, threshold_set
+from tlac_core.simulation.setup import default_setup
+from tlac_core.workflow.evaluation import case_set_of, ceiling_setup, check_disjoint, held_out_cases
+from tlac_core.workflow.reports import report_row, tlac_report
+
+
+def test_threshold_sets_are_disjoint_from_the_evaluation_and_cover_the_band():
+    for ev in (reference_set(), study_set(), CaseSet(seeds=(101, 102, 103, 104, 105, 106, 107, 108, 109))):
+        thr = threshold_set(ev)
+        assert not set(thr.seeds) & set(ev.seeds)
+        assert len(thr.seeds) == 6
+        assert {8.0, 16.0} <= set(thr.wind_speeds) and set(ev.wind_speeds) <= set(thr.wind_speeds)
+        assert (thr.models, thr.turbulence_classes, thr.directions, thr.duration, thr.transient) == (
+            ev.models, ev.turbulence_classes, ev.directions, ev.duration, ev.transient)
+    assert threshold_set().wind_speeds == (8.0, 10.0, 12.0, 14.0, 16.0)
+    assert threshold_set().size == 60 and study_set().size == 72
+    assert resolve_case_set("study").seeds == tuple(range(1, 13))
+    assert resolve_case_set("threshold").seeds == (101, 102, 103, 104, 105, 106)
+    # derived from a list of cases as run_tlac does it: the same set
+    cases = reference_set().cases()
+    assert case_set_of(cases).cases() == cases
+    assert held_out_cases(cases) == threshold_set(reference_set()).cases()
+    check_disjoint(held_out_cases(cases), cases)
+    with pytest.raises(ConfigError, match="disjoint"):
+        check_disjoint(CaseSet(seeds=(5, 6, 7)).cases(), cases)
+
+
+def test_the_ceiling_derates_fully_whenever_in_the_band():
+    params = preset("paper")
+    setup = ceiling_setup(params, default_setup(), cutoff=0.08)
+    p = setup.tlac
+    assert (p.p_lim, p.u_lb, p.u_ub, p.strategy, p.long_buffer, p.cutoff) == (0.8, 8.0, 16.0, "torque", False, 0.08)
+    # same ceiling (same store key) for every q, delta_UB, T_BS of one p_lim and band
+    other = ceiling_setup(TlacParams(quantile=0.95, ub_factor=3.0, t_bs=30.0), default_setup(), cutoff=0.08)
+    assert other.digest == setup.digest
+    thr = setup.thresholds
+    u = np.array([7.9, 8.0, 12.0, 16.0, 16.1])
+    x = np.full(u.size, 1e-6)  # the faintest shear
+    psp = combine_setpoints(p, x, x, thr.at("mean", u), thr.at("std", u), u, np.ones(u.size, bool))
+    np.testing.assert_array_equal(psp, [1.0, 0.8, 0.8, 0.8, 1.0])
+
+
+def test_presets():
+    assert set(PRESETS) == {"paper", "default"}
+    paper = preset("paper")
+    assert (paper.quantile, paper.p_lim, paper.ub_factor, paper.t_bs, paper.long_buffer) == (0.8, 0.8, 1.05, 60.0,
+                                                                                            False)
+    assert preset("default") == TlacParams() and preset_of(paper) == "paper" and preset_of(TlacParams(q := 0.9)) is None
+    assert q == 0.9
+    with pytest.raises(ConfigError, match="preset"):
+        preset("fast")
+
+
+def test_params_file_overrides_the_preset(tmp_path):
+    from tlac_core.cli._tlac import load_params
+
+    f = tmp_path / "p.toml"
+    f.write_text("[tlac]\np_lim = 0.7\n")
+    p = load_params(str(f), "paper")
+    assert (p.p_lim, p.ub_factor, p.long_buffer) == (0.7, 1.05, False)
+    assert load_params(None, "paper") == preset("paper")
+
+
+DT = 0.1
+TIME = np.round(np.arange(7001) * DT, 10)
+
+
+def _runs(rng_seed: int, scale: float = 1.0, power: float = 1.0) -> RunData:
+    """Synthetic NTM/ETM runs at 10 and 12 m/s, 4 seeds; loads multiplied by ``scale`` and power by
+    ``power`` (the same turbulence otherwise)."""
+    rng = np.random.default_rng(rng_seed)
+    rows, n = [], 16
+    for model in ("NTM", "ETM"):
+        for v in (10.0, 12.0):
+            for s in (1, 2, 3, 4):
+                rows.append(dict(model=model, dlc="1.2" if model == "NTM" else "1.3", wind_speed=v, seed=s,
+                                 direction_deg=0.0, turbulence_class="A", transient=100.0, label=f"{model}{v}{s}"))
+    t = TIME[None, :]
+    f = rng.uniform(0.1, 0.4, (n, 1))
+    ch = {}
+    for k, name in enumerate(("tower_base_fa", "blade_root_moop_1", "blade_root_moop_2", "blade_root_moop_3",
+                              "shaft_resultant", "shaft_tilt", "shaft_yaw")):
+        ch[name] = scale * (5e7 + 1e7 * np.sin(2 * np.pi * f * t + k) * (1 + 0.5 * np.sin(0.013 * t + k))
+                            + 3e6 * np.repeat(rng.standard_normal((n, 701)), 10, axis=1)[:, :TIME.size])
+    ch["azimuth"] = np.mod(2 * np.pi * 0.15 * t, 2 * np.pi) * np.ones((n, 1))
+    ch["power_electrical"] = power * 8e6 * np.ones((n, TIME.size))
+    ch["power_setpoint"] = np.ones((n, TIME.size))
+    units = {k: ("N m", "") for k in ch} | {"azimuth": ("rad", ""), "power_electrical": ("W", ""),
+                                            "power_setpoint": ("-", "")}
+    return RunData(TIME, ch, pd.DataFrame(rows, columns=list(CASE_COLUMNS)), units)
+
+
+def _flat_ok(nested, leaf):
+    return all(set(v) == {"p0.1", "p0.01"} and all(leaf(x) for x in v.values()) for v in nested.values())
+
+
+def test_report_keys_nesting_and_numbers():
+    base, tlac, ceil = _runs(1), _runs(1, scale=0.9, power=0.95), _runs(1, scale=0.8, power=0.85)
+    rep = tlac_report(base, tlac, ceiling=ceil, threshold_mode="held-out", threshold_seeds=(101, 102),
+                      evaluation_seeds=(1, 2, 3, 4), n_boot=20)
+    old = {"load_change_pct", "energy_loss_pct", "derated_fraction", "replay_s"}
+    new = {"threshold_seeds", "evaluation_seeds", "ci90_pct", "per_dlc", "ceiling_pct", "del_change_pct", "fit"}
+    assert old | new <= set(rep)
+    loads = {"tower_fa", "blade_flap", "shaft"}
+    assert set(rep["load_change_pct"]) == loads and _flat_ok(rep["load_change_pct"], lambda x: isinstance(x, float))
+    assert _flat_ok(rep["ci90_pct"], lambda x: isinstance(x, list) and len(x) == 2)
+    assert set(rep["per_dlc"]) == {"ntm", "etm"} and all(set(v) == loads for v in rep["per_dlc"].values())
+    assert _flat_ok(rep["ceiling_pct"], lambda x: isinstance(x, float))
+    assert set(rep["del_change_pct"]) == loads and set(rep["fit"]) == loads
+    assert set(rep["fit"].values()) <= {"gumbel", "gev"}
+    assert rep["threshold_seeds"] == [101, 102] and rep["evaluation_seeds"] == [1, 2, 3, 4]
+    # every load scaled by 0.9 (ceiling 0.8), same turbulence: the fits are location-scale
+    # equivariant, so every change is -10 % (ceiling -20 %, half of it), every interval degenerate
+    for key, want in (("load_change_pct", -10.0), ("ceiling_pct", -20.0)):
+        for by in rep[key].values():
+            assert all(v == pytest.approx(want, abs=1e-3) for v in by.values())
+    for dlc in rep["per_dlc"].values():
+        assert all(v == pytest.approx(-10.0, abs=1e-3) for by in dlc.values() for v in by.values())
+    assert all(lo == pytest.approx(-10, abs=1e-3) and hi == pytest.approx(-10, abs=1e-3)
+               for by in rep["ci90_pct"].values() for lo, hi in by.values())
+    assert all(rep["significant"][k][p] for k in loads for p in ("p0.1", "p0.01"))
+    assert all(v == pytest.approx(0.5, abs=1e-4) for by in rep["ceiling_fraction"].values() for v in by.values())
+    assert all(v == pytest.approx(-10.0, abs=1e-6) for v in rep["del_change_pct"].values())  # DEL linear in load
+    assert rep["energy_loss_pct"]["ntm"] == pytest.approx(5.0) and rep["energy_loss_pct"]["aep"] == pytest.approx(5.0)
+    assert rep["ceiling_energy_loss_pct"]["etm"] == pytest.approx(15.0)
+    assert rep["aep_coverage"]["bins_m_s"] == [[9.0, 11.0], [11.0, 13.0]] and "Rayleigh" in rep["aep_coverage"][
+        "distribution"]
+    assert rep["blocks"] == {"pooled": 96, "ntm": 48, "etm": 48}
+    assert any(w.startswith("ntm: p = 0.01") for w in rep["warnings"])  # 2/48 > 0.01
+    assert not any(w.startswith("pooled: p = 0.1") for w in rep["warnings"])
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        print_json(rep)
+    assert json.loads(buf.getvalue())["ci90_pct"]["tower_fa"]["p0.01"][0] == pytest.approx(-10, abs=1e-3)
+    row = report_row(rep)
+    assert row["tower_fa_p0.01_ci_low"] == pytest.approx(-10, abs=1e-3) and row["del_shaft_pct"] == pytest.approx(-10)
+    assert row["tower_fa_p0.01_of_ceiling"] == pytest.approx(0.5, abs=1e-4) and row["thresholds"] == "held-out"
+    assert not math.isnan(row["tower_fa_reduction_pct"])
+
+
+def test_in_sample_thresholds_are_labelled():
+    base = _runs(2)
+    rep = tlac_report(base, _runs(2, scale=0.95), threshold_mode="in-sample", threshold_seeds=(1, 2, 3, 4),
+                      evaluation_seeds=(1, 2, 3, 4), n_boot=0)
+    rep["preset"] = "default"
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        print_text(rep, 16, 0.08, "abc")
+    text = buf.getvalue()
+    assert "IN-SAMPLE" in text and "held-out" not in text.splitlines()[1]
+    rep["threshold_mode"] = "held-out"
+    with redirect_stdout(buf := io.StringIO()):
+        print_text(rep, 16, 0.08, "abc")
+    assert "IN-SAMPLE" not in buf.getvalue() and "thresholds held-out" in buf.getvalue()
