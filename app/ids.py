@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-__all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "param", "param_error", "export", "graph", "caption", "card",
-           "FIGURES", "VIEWS", "EXPORT_FORMATS"]
+__all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "PRESET", "preset", "param", "param_error", "export", "graph",
+           "caption", "card", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
 
 
 class Ids(StrEnum):
@@ -28,6 +28,7 @@ class Ids(StrEnum):
     PANEL = "panel"
     CUTOFF_MODE = "cutoff-mode"
     RESET = "reset-params"
+    PRESET_MATCH = "preset-match"  #: which preset the panel's last valid set equals
     TOML_BUTTON = "download-toml"
     UPLOAD = "upload-toml"
     UPLOAD_MESSAGE = "upload-message"
@@ -56,6 +57,7 @@ class Ids(StrEnum):
 
 
 PARAM = "param"
+PRESET = "preset"
 PARAM_ERROR = "param-error"
 EXPORT = "export"
 EXPORT_FORMATS = ("png", "svg", "html", "csv")
@@ -71,6 +73,11 @@ VIEWS = {
 }
 #: every figure of the page, including the replay preview above the tabs
 FIGURES = ("replay-summary",) + tuple(f for figs in VIEWS.values() for f in figs)
+
+
+def preset(name: str) -> dict:
+    """The button that loads preset ``name`` into the panel."""
+    return {"type": PRESET, "name": name}
 
 
 def param(name: str) -> dict:

@@ -63,7 +63,7 @@ def shell(actx) -> html.Div:
                 run.layout(),
                 html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(
                     {"ready": ready, "missing": missing, "total": total})),
-                preview.layout(),
+                preview.layout(svc.threshold_note()),
                 html.Div(id=Ids.EXPORT_MESSAGE, className="export-message", role="status"),
                 tabs,
             ]),

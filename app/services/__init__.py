@@ -28,6 +28,9 @@ from app.services.params import (
     params_from_toml,
     params_key,
     params_toml,
+    preset_name,
+    preset_names,
+    preset_values,
     values_of,
 )
 from tlac_core.schema import ConfigError
@@ -36,4 +39,4 @@ from tlac_core.store import StoreError
 __all__ = ["Services", "ParamField", "ParamCheck", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView",
            "BaselineMissing", "ConfigError", "StoreError", "param_fields", "check_params", "default_values",
            "values_of", "params_digest", "params_key", "params_toml", "params_from_toml", "decode_upload",
-           "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER"]
+           "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER", "preset_names", "preset_values", "preset_name"]

@@ -130,6 +130,10 @@ class Services:
     set and StoreError for a store that cannot be opened.
     """
 
+    #: The dashboard fits thresholds on the set's own baseline runs (labelled as such wherever
+    #: thresholds show); the held-out mode needs the threshold set's runs in the first-use build.
+    threshold_mode = "in-sample"
+
     def __init__(self, cache_dir: str | os.PathLike | None = None, case_set: str = "reference", *,
                  n_boot: int = 200):
         self.cache_dir = resolve_cache_dir(cache_dir)
@@ -170,6 +174,16 @@ class Services:
         return (f"{cs.name}: {len(self.cases)} cases ({'/'.join(cs.models)}, "
                 f"{', '.join(f'{u:g}' for u in cs.wind_speeds)} m/s, {len(cs.seeds)} seeds, "
                 f"{cs.duration:g} s with {cs.transient:g} s transient)")
+
+    def seeds(self) -> list[int]:
+        """The evaluated set's seeds."""
+        return sorted({int(c.seed) for c in self.cases})
+
+    def threshold_note(self) -> str:
+        """Where the thresholds come from, as the views label them."""
+        seeds = ", ".join(map(str, self.seeds()))
+        return (f"Thresholds in-sample: fitted on the evaluated set's own baseline runs (seeds {seeds}), so the "
+                "load reductions are optimistic; `tlac report tlac` fits them on the held-out threshold set.")
 
     def _keys(self, setup) -> list[str]:
         """Store keys of the set's cases run with ``setup`` (hashing a setup's description costs
@@ -295,7 +309,8 @@ class Services:
         per finished batch of cases)."""
         with _executor(workers) as ex:
             run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
-                           cache_dir=self.cache_dir, batch_size=self._batch_size(workers))
+                           cache_dir=self.cache_dir, batch_size=self._batch_size(workers),
+                           thresholds=self.threshold_mode)
         s = run.tlac_summary
         return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
                 "from_store": s.from_store, "wall_s": s.wall_s}
@@ -334,8 +349,11 @@ class Services:
         cl = self.closed_loop(params)
         if cl is None:
             return None
+        # point estimates only: intervals cost seconds per parameter set (History builds many)
+        seeds = self.seeds()
         return self._reports.get(cl.setup_digest, lambda: tlac_report(
-            cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class))
+            cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class, threshold_mode=self.threshold_mode,
+            threshold_seeds=seeds, evaluation_seeds=seeds, n_boot=0))
 
     def _stored_tlac_params(self) -> dict[str, TlacParams]:
         """Setup digest -> parameters of every TLAC setup with stored runs of this set's cases."""

@@ -12,11 +12,12 @@ import tomllib
 from collections.abc import Mapping
 from typing import Any
 
-from tlac_core.control.tlac import TlacParams
+from tlac_core.control.tlac import PRESETS, TlacParams, preset, preset_of
 from tlac_core.schema import ConfigError, canonical_json, dump_toml, field_specs, from_dict, load_toml, to_dict
 
 __all__ = ["PANEL_ORDER", "ParamField", "ParamCheck", "param_fields", "default_values", "values_of", "check_params",
-           "params_digest", "params_toml", "params_from_toml", "decode_upload", "params_key"]
+           "params_digest", "params_toml", "params_from_toml", "decode_upload", "params_key", "preset_names",
+           "preset_values", "preset_name"]
 
 #: Order of the parameters in the control panel (every TlacParams field appears once).
 PANEL_ORDER = ("quantile", "population", "statistics", "p_lim", "ub_mode", "ub_factor", "ub_mean", "ub_std",
@@ -74,6 +75,21 @@ class ParamCheck:
     @property
     def ok(self) -> bool:
         return self.params is not None
+
+
+def preset_names() -> tuple[str, ...]:
+    """The named parameter sets of tlac_core (the panel's preset selector)."""
+    return tuple(PRESETS)
+
+
+def preset_values(name: str) -> dict[str, Any]:
+    """The panel's values of preset ``name`` (ConfigError for an unknown name)."""
+    return values_of(preset(name))
+
+
+def preset_name(params: TlacParams | None) -> str | None:
+    """The preset ``params`` equals, or None (a custom set)."""
+    return None if params is None else preset_of(params)
 
 
 def default_values() -> dict[str, Any]:

@@ -25,11 +25,14 @@ from app.services import (
     params_digest,
     params_from_toml,
     params_toml,
+    preset_name,
+    preset_names,
+    preset_values,
     values_of,
 )
 
 __all__ = ["layout", "register", "panel_values", "panel_check", "params_store", "validate_panel", "load_panel",
-           "download_toml", "toggle_fields", "LABELS", "GROUPS"]
+           "download_toml", "toggle_fields", "preset_note", "LABELS", "GROUPS"]
 
 #: field -> label shown to the engineer (the paper's symbols)
 LABELS = {
@@ -88,8 +91,16 @@ def layout(values: Mapping | None = None, upload_max_bytes: int = 64 * 1024) -> 
     fields = {f.name: f for f in param_fields()}
     groups = [html.Fieldset([html.Legend(title)] + [_row(fields[n], values.get(n)) for n in names],
                             className="param-group") for title, names in GROUPS]
+    presets = html.Fieldset(className="param-group presets", children=[
+        html.Legend("Presets"),
+        html.Div(className="preset-buttons", role="group", children=[
+            html.Button(name, id=ids.preset(name), n_clicks=0, className="secondary",
+                        title=f"load the '{name}' parameter set into the panel") for name in preset_names()]),
+        html.Div(id=Ids.PRESET_MATCH, className="param-help", role="status"),
+    ])
     return html.Aside(id=Ids.PANEL, className="panel", children=[
         html.H2("TLAC parameters"),
+        presets,
         *groups,
         html.Div(id=Ids.PANEL_MESSAGE, className="panel-message", role="status"),
         html.Div(className="panel-actions", children=[
@@ -154,7 +165,15 @@ def _values_for(id_list: Sequence[Mapping], values: Mapping) -> tuple[list, str]
 
 def load_panel(trigger: str | None, contents: str | None, id_list: Sequence[Mapping], max_bytes: int,
                history_params=None) -> list:
-    """[control values, cut-off mode, upload message] after Reset, an upload or History's load."""
+    """[control values, cut-off mode, upload message] after Reset, a preset button, an upload or
+    History's load."""
+    if isinstance(trigger, Mapping) and trigger.get("type") == ids.PRESET:
+        try:
+            values = preset_values(trigger.get("name"))
+        except ConfigError as err:
+            return [[no_update] * len(id_list), no_update, html.Span(str(err), className="error")]
+        vals, mode = _values_for(id_list, values)
+        return [vals, mode, f"Preset '{trigger['name']}' loaded."]
     if trigger == Ids.RESET:
         vals, mode = _values_for(id_list, default_values())
         return [vals, mode, "Defaults restored."]
@@ -180,6 +199,16 @@ def download_toml(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str
     return [dcc.send_string(params_toml(check.params), name, type="application/toml"), ""]
 
 
+def preset_note(params_data) -> str:
+    """Which preset the panel's last valid parameter set is (or that it is a custom set)."""
+    values = (params_data or {}).get("values")
+    if not values:
+        return ""
+    check = check_params(values)
+    name = preset_name(check.params) if check.ok else None
+    return f"Current set: preset '{name}'." if name else "Current set: custom (no preset)."
+
+
 _DISABLE = ("ub_factor", "ub_mean", "ub_std", "long_hysteresis", "long_pitch_gain", "cutoff")
 
 
@@ -203,11 +232,16 @@ def register(app, actx) -> None:
     @app.callback(Output({"type": ids.PARAM, "name": ALL}, "value"), Output(Ids.CUTOFF_MODE, "value"),
                   Output(Ids.UPLOAD_MESSAGE, "children"),
                   Input(Ids.RESET, "n_clicks"), Input(Ids.UPLOAD, "contents"), Input(Ids.HIST_LOAD, "n_clicks"),
+                  Input({"type": ids.PRESET, "name": ALL}, "n_clicks"),
                   all_ids, State(Ids.HIST_A, "value"), prevent_initial_call=True)
-    def _load(_reset, contents, _hist, id_list, hist_a):
+    def _load(_reset, contents, _hist, _presets, id_list, hist_a):
         trigger = ctx.triggered_id
         hist = actx.svc.params_of_setup(hist_a) if trigger == Ids.HIST_LOAD and hist_a else None
         return load_panel(trigger, contents, id_list, actx.settings.upload_max_bytes, hist)
+
+    @app.callback(Output(Ids.PRESET_MATCH, "children"), Input(Ids.PARAMS, "data"))
+    def _preset_match(params_data):
+        return preset_note(params_data)
 
     @app.callback(Output(Ids.TOML_DOWNLOAD, "data"), Output(Ids.PANEL_MESSAGE, "children", allow_duplicate=True),
                   Input(Ids.TOML_BUTTON, "n_clicks"), State({"type": ids.PARAM, "name": ALL}, "value"), all_ids,

@@ -22,10 +22,10 @@ __all__ = ["layout", "figures", "kpis", "update_preview", "preview_from_panel", 
 FIGURES = ("replay-summary",)
 
 
-def layout() -> html.Section:
+def layout(threshold_note: str = "") -> html.Section:
     return html.Section(className="preview", children=[
         html.Div(id=Ids.KPI, className="kpis", children=kpis(None)),
-        figure_card("replay-summary", "Replay preview: thresholds and predicted derating"),
+        figure_card("replay-summary", "Replay preview: thresholds and predicted derating", threshold_note),
     ])
 
 

@@ -18,7 +18,7 @@ def layout(svc) -> html.Div:
     return html.Div(className="view", children=[
         figure_card("separation-scatter", "ETM vs NTM segment statistics and the thresholds",
                     "Estimated statistics per 100 s segment (what the detector can see); the threshold curves "
-                    "follow the panel."),
+                    "follow the panel. " + svc.threshold_note()),
         figure_card("separability", "Separability of ETM from NTM"),
     ])
 
