@@ -28,7 +28,7 @@ __all__ = ["replay_summary", "replay_timeseries"]
 _DLC = (("ntm", "NTM (DLC 1.2)"), ("etm", "ETM (DLC 1.3)"))
 _FIGURES = (
     ("derated_fraction", "derated time", "-", "%", COLORS["tlac"]),
-    ("energy_cost_pct", "energy cost (upper bound)", "%", "%", COLORS["neutral"]),
+    ("energy_cost_pct", "energy cost (estimate)", "%", "%", COLORS["neutral"]),
 )
 
 
@@ -118,7 +118,8 @@ def replay_summary(
     caption = (
         "Where the thresholds sit over wind speed, and what the detector replayed on the stored baseline "
         "estimates predicts: the fraction of time TLAC would derate and the energy that derating would cost "
-        "per DLC (an upper bound, since the replay is open loop); aim for a high ETM and a low NTM fraction."
+        "per DLC (an open-loop estimate: the closed loop can differ, see the README); aim for a high ETM and a low "
+        "NTM fraction."
     )
     return FigureData(
         fig, pd.DataFrame(rows, columns=["quantity", "dlc", "wind_speed_mps", "value", "unit"]), caption

@@ -26,7 +26,7 @@ def figures(svc, state: ViewState) -> dict:
         if ev is None:
             return FigureData(empty_figure("no closed-loop run of these parameters yet: press Run"), pd.DataFrame(),
                               "The energy loss needs the closed-loop TLAC runs; the preview above gives the replay's "
-                              "upper bound meanwhile.")
+                              "estimate meanwhile.")
         return energy_tables(ev.loss, ev.aep, ev.events)
     return {"energy": tables}
 

@@ -47,8 +47,8 @@ def kpis(summary: Mapping | None) -> list:
     return [
         _kpi("NTM derated time", _pct(s.get("derated_ntm")), "predicted, DLC 1.2", "derated-ntm"),
         _kpi("ETM derated time", _pct(s.get("derated_etm")), "predicted, DLC 1.3", "derated-etm"),
-        _kpi("NTM energy cost", "–" if e_n is None else f"{e_n:.2f} %", "upper bound (open loop)", "energy-ntm"),
-        _kpi("ETM energy cost", "–" if e_e is None else f"{e_e:.2f} %", "upper bound (open loop)", "energy-etm"),
+        _kpi("NTM energy cost", "–" if e_n is None else f"{e_n:.2f} %", "estimate (open loop)", "energy-ntm"),
+        _kpi("ETM energy cost", "–" if e_e is None else f"{e_e:.2f} %", "estimate (open loop)", "energy-etm"),
         _kpi("filter cut-off", "–" if cutoff is None else f"{cutoff:.3f} Hz",
              s.get("cutoff_note", ""), "cutoff"),
     ]

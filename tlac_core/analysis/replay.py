@@ -2,8 +2,15 @@
 
 It answers where TLAC would trigger, with which set-point, for what fraction of the time per DLC
 and at what energy cost, before any closed-loop re-run. Open loop means the derating cannot feed
-back into the estimates; the energy cost is an upper bound: the power above P_sp x P_rated
-that the baseline run produced while derated.
+back into the estimates.
+
+The energy cost is an *estimate*, not a bound: the power above P_sp x P_rated that the baseline
+run produced while the replay derates (P_sp < 1), integrated over the post-transient time. It is
+exactly 0 when nothing derates (p_lim = 1, or no statistic above its threshold): the baseline's
+own excursions above rated power are not a cost of TLAC. The closed loop differs from it where
+derating feeds back into the estimates (later or earlier triggers) and through the controller's
+transients; its measured error against closed-loop runs is stated in the README (``python
+tests/bench/run.py preview_energy`` measures it on the reference set for a grid of parameter sets).
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ class ReplayResult:
     threshold_std: np.ndarray  #: [1/s]
     first_trigger: np.ndarray  #: (n_cases,) time of the first set-point below 1 [s], NaN if none
     derated_fraction: np.ndarray  #: (n_cases,) fraction of the time with set-point < 1
-    energy_cost: np.ndarray  #: (n_cases,) upper bound of the energy lost [J]
+    energy_cost: np.ndarray  #: (n_cases,) estimated energy lost [J] (see the module docstring)
     energy: np.ndarray  #: (n_cases,) baseline energy [J]
     by_dlc: dict  #: {"ntm"|"etm": {"derated_fraction", "energy_cost_pct"}}
     elapsed_s: float  #: wall time of the replay [s]
@@ -61,7 +68,7 @@ def replay(runs: RunData, params: TlacParams, thresholds: ThresholdTable, cutoff
     derated = (psp < 1.0 - 1e-9) & after
     first = np.where(derated.any(axis=1), runs.time[np.argmax(derated, axis=1)], np.nan)
     power = np.asarray(runs["power_electrical"], float) if runs.has("power_electrical") else np.zeros(psp.shape)
-    lost = np.where(after, np.maximum(power - psp * rated_power, 0.0), 0.0)
+    lost = np.where(derated, np.maximum(power - psp * rated_power, 0.0), 0.0)
     energy_cost = np.trapezoid(lost, dx=runs.dt, axis=1)
     energy = np.trapezoid(np.where(after, power, 0.0), dx=runs.dt, axis=1)
     frac = derated.sum(axis=1) / np.maximum(after.sum(axis=1), 1)

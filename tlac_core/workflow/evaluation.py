@@ -30,7 +30,7 @@ from tlac_core.simulation.setup import Setup
 from tlac_core.simulation.tlac_setup import TlacSetup
 
 __all__ = ["THRESHOLD_MODES", "case_set_of", "held_out_cases", "seeds_of", "check_disjoint", "ceiling_params",
-           "ceiling_setup"]
+           "ceiling_setup", "setup_covering"]
 
 THRESHOLD_MODES = ("held-out", "in-sample")
 
@@ -63,6 +63,20 @@ def case_set_of(cases: Sequence[Case]) -> CaseSet:
 def held_out_cases(cases: Sequence[Case], n_seeds: int = 6) -> list[Case]:
     """The threshold set's cases for the evaluation ``cases`` (seeds disjoint from theirs)."""
     return threshold_set(case_set_of(cases), n_seeds).cases()
+
+
+def setup_covering(setup: Setup, cases: Sequence[Case]) -> Setup:
+    """``setup``, with a turbulence box long enough for every case of ``cases`` when its own box
+    is not (the threshold set's 16 m/s bin needs 11.2 km for 700 s; the default box holds
+    9.8 km): the shortest power-of-two ``nx`` at the same spacing, cross-section and spectrum.
+    The threshold runs then differ from the evaluated ones only in the box length."""
+    need = max(c.wind_speed * c.duration for c in cases)
+    box = setup.box
+    if need <= box.length_x + 1e-9:
+        return setup
+    longer = type(box).covering(max(c.wind_speed for c in cases), max(c.duration for c in cases), dx=box.dx,
+                                **{k: getattr(box, k) for k in ("ny", "nz", "dy", "dz", "gamma", "length_scale")})
+    return dataclasses.replace(setup, box=longer)
 
 
 def seeds_of(cases: Sequence[Case]) -> list[int]:

@@ -89,6 +89,7 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
         check_disjoint,
         held_out_cases,
         seeds_of,
+        setup_covering,
     )
     from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases
 
@@ -103,7 +104,8 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
         check_disjoint(thr_cases, cases)
     n = len(cases)
     batch = batch_size or DEFAULT_BATCH
-    todo = {"threshold": len(missing_cases(store, baseline_setup, thr_cases)) if thresholds == "held-out" else 0,
+    thr_setup = setup_covering(baseline_setup, thr_cases) if thresholds == "held-out" else baseline_setup
+    todo = {"threshold": len(missing_cases(store, thr_setup, thr_cases)) if thresholds == "held-out" else 0,
             "baseline": len(missing_cases(store, baseline_setup, cases))}
     # the closed-loop phases are counted as n until their setups are known
     total = [todo["threshold"] + todo["baseline"] + (n if closed_loop else 0) + (n if ceiling else 0)]
@@ -133,7 +135,7 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
 
     thr_runs = None
     if thresholds == "held-out":
-        thr_runs, _ = run(baseline_setup, "threshold_baseline", todo["threshold"], thr_cases)
+        thr_runs, _ = run(thr_setup, "threshold_baseline", todo["threshold"], thr_cases)
     baseline, base_summary = run(baseline_setup, "baseline", todo["baseline"], cases)
     source = thr_runs if thr_runs is not None else baseline
     prepared = prepare_tlac(params, baseline_setup, source)

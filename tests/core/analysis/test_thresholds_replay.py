@@ -77,3 +77,19 @@ def test_detector_filter_starts_in_steady_state():
     st = detector_statistics(runs, cutoff=0.08, t_bs=30.0, t_bl=100.0)
     np.testing.assert_allclose(st.delta, 0.02, rtol=1e-12)
     np.testing.assert_allclose(st.u_f, 12.0, rtol=1e-12)
+
+
+def test_replay_energy_estimate_counts_only_derated_time_and_is_zero_without_derating():
+    # 10.5 MW, above rated: the baseline's own excursion is no cost of TLAC
+    runs = _runs([0.01, 0.05], [12.0, 12.0], ["NTM", "ETM"], power=10.5e6)
+    base = dict(t_bs=30.0, t_bl=100.0, ub_mode="absolute", ub_mean=0.04, ub_std=0.02, statistics="mean",
+                rate_limit=10.0, long_buffer=False)
+    thr = compute_thresholds(runs.select([True, False]), TlacParams(**base), cutoff=0.1).table  # threshold 0.01
+    none = replay(runs, TlacParams(**base, p_lim=1.0), thr, cutoff=0.1, rated_power=10e6)
+    np.testing.assert_array_equal(none.energy_cost, 0.0)
+    assert none.by_dlc["ntm"]["energy_cost_pct"] == 0.0 and none.by_dlc["etm"]["energy_cost_pct"] == 0.0
+    res = replay(runs, TlacParams(**base, p_lim=0.8), thr, cutoff=0.1, rated_power=10e6)
+    assert res.energy_cost[0] == 0.0  # at the threshold: never derated
+    # the ETM case derates to 8 MW from t = 50 s (full buffer, p_lim at once): (10.5 - 8) MW x 150 s,
+    # by the trapezoid over the derated samples (the first one counts half)
+    assert res.energy_cost[1] == pytest.approx(2.5e6 * 150.0, rel=1e-3)

@@ -168,3 +168,14 @@ def test_in_sample_thresholds_are_labelled():
     with redirect_stdout(buf := io.StringIO()):
         print_text(rep, 16, 0.08, "abc")
     assert "IN-SAMPLE" not in buf.getvalue() and "thresholds held-out" in buf.getvalue()
+
+
+def test_threshold_runs_get_a_box_long_enough_for_16_m_per_s():
+    from tlac_core.workflow.evaluation import setup_covering
+
+    setup = default_setup()
+    assert setup_covering(setup, reference_set().cases()) is setup  # 14 m/s x 700 s fits
+    longer = setup_covering(setup, held_out_cases(reference_set().cases()))
+    assert longer.box.length_x >= 16.0 * 700.0 and longer.box.nx == 16384
+    assert longer.box.replace(nx=setup.box.nx) == setup.box and longer.turbine == setup.turbine
+    assert longer.controller == setup.controller and longer.estimator == setup.estimator
