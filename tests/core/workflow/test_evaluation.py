@@ -179,3 +179,15 @@ def test_threshold_runs_get_a_box_long_enough_for_16_m_per_s():
     assert longer.box.length_x >= 16.0 * 700.0 and longer.box.nx == 16384
     assert longer.box.replace(nx=setup.box.nx) == setup.box and longer.turbine == setup.turbine
     assert longer.controller == setup.controller and longer.estimator == setup.estimator
+
+
+def test_report_intervals_bracket_the_change_when_the_turbulence_differs():
+    # baseline and TLAC with different noise: intervals of finite width around each change
+    rep = tlac_report(_runs(2), _runs(3, scale=0.95), n_boot=40, distribution="gumbel")
+    for key, ci_key in (("load_change_pct", "ci90_pct"),):
+        for load, by in rep[key].items():
+            for p, v in by.items():
+                lo, hi = rep[ci_key][load][p]
+                assert lo < v < hi and hi - lo > 0.1, (load, p, lo, v, hi)
+    assert set(rep["fit"].values()) == {"gumbel"}
+    assert all(lo < hi for lo, hi in rep["del_ci90_pct"].values())
