@@ -1,5 +1,6 @@
 """Analysis of stored runs (DESIGN.md 4.6): segment statistics, estimation coherence and errors,
-ETM/NTM separation, extreme-load exceedance and energy loss. Pure functions on
+ETM/NTM separation, extreme-load exceedance, tail fits and paired load changes with bootstrap
+intervals (tail, load_change), fatigue DELs (fatigue) and energy loss. Pure functions on
 :class:`RunData` or arrays, returning named results.
 
 segments, coherence, estimation_error, separation, exceedance and energy import only numpy, scipy,
@@ -35,6 +36,8 @@ from tlac_core.analysis.exceedance import (
     fit_extremes,
     plotting_positions,
 )
+from tlac_core.analysis.fatigue import FatigueChange, damage_equivalent_load, del_change, lifetime_del
+from tlac_core.analysis.load_change import LoadChange, LoadEvaluation, evaluate_loads, paired_change
 from tlac_core.analysis.runs import CASE_COLUMNS, RunData
 from tlac_core.analysis.segments import (
     LOAD_CHANNELS,
@@ -45,8 +48,22 @@ from tlac_core.analysis.segments import (
     segment_table,
 )
 from tlac_core.analysis.separation import SEPARATION_STATISTICS, SeparationResult, roc_auc, separation
+from tlac_core.analysis.tail import TailFit, better_fit, empirical_load_at, fit_tails, resolution_warning
 
 __all__ = [
+    "FatigueChange",
+    "LoadChange",
+    "LoadEvaluation",
+    "TailFit",
+    "better_fit",
+    "damage_equivalent_load",
+    "del_change",
+    "empirical_load_at",
+    "evaluate_loads",
+    "fit_tails",
+    "lifetime_del",
+    "paired_change",
+    "resolution_warning",
     "AEPLoss",
     "CASE_COLUMNS",
     "CoherenceResult",

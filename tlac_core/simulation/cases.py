@@ -3,6 +3,8 @@
 The reference set (DESIGN.md section 5): NTM and ETM, class A, 10/12/14 m/s, seeds 1-6 with the
 wind directions -8, 0, +8 deg two seeds each, 700 s with the first 100 s discarded: 36 cases.
 The same seed numbers serve every wind speed and both models (one turbulence box per seed).
+Named sets besides it: ``study`` (12 seeds, resolves p = 0.01 per DLC) and ``threshold`` (the
+held-out set TLAC thresholds are fitted on: seeds 101-106, wind speeds including 8 and 16 m/s).
 """
 
 from __future__ import annotations
