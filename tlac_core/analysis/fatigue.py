@@ -168,28 +168,33 @@ def del_change(baseline: RunData, tlac: RunData, turbine_class: str = "I", *, n_
     ntm = (rb["model"] == "NTM").to_numpy()
     if not ntm.any():
         raise ConfigError("baseline", "no NTM case", "a set with NTM (DLC 1.2) cases for the DELs")
-    seeds = rb["seed"].to_numpy()[ntm]
-    labels = np.unique(seeds)
-    base, new, change, ci = {}, {}, {}, {}
-    rng = np.random.default_rng(seed)
-    draws = [rng.integers(0, labels.size, labels.size) for _ in range(n_boot)] if labels.size > 1 else []
     sub_b, sub_t = rb[ntm].reset_index(drop=True), rt[ntm].reset_index(drop=True)
-    members = [np.flatnonzero(seeds == s) for s in labels]
+    # per (seed, wind speed): summed damage rates and case counts, so a resample of seeds is a sum
+    seeds, s_idx = np.unique(sub_b["seed"].to_numpy(), return_inverse=True)
+    speeds, v_idx = np.unique(sub_b["wind_speed"].round(6).to_numpy(float), return_inverse=True)
+    count = np.zeros((seeds.size, speeds.size))
+    np.add.at(count, (s_idx, v_idx), 1.0)
+    w = _weights(speeds, turbine_class)
+    rng = np.random.default_rng(seed)
+    draws = rng.integers(0, seeds.size, (n_boot, seeds.size)) if seeds.size > 1 else np.zeros((0, 1), int)
+    n_draw = count[draws].sum(axis=1)  # (n_boot, n_speeds) cases per bin in each resample
+    keep = np.all(n_draw > 0, axis=1)  # a resample that lost a whole bin cannot be weighted like the set
+    base, new, change, ci = {}, {}, {}, {}
     for name in names:
+        m = WOEHLER_EXPONENTS[name]
         base[name] = lifetime_del(sub_b, name, turbine_class, f_eq)
         new[name] = lifetime_del(sub_t, name, turbine_class, f_eq)
         if base[name] == 0:  # no cycles at all (a constant signal): no change to speak of
             change[name], ci[name] = math.nan, (math.nan, math.nan)
             continue
         change[name] = 100.0 * (new[name] - base[name]) / base[name]
-        vals = []
-        for d in draws:
-            sel = np.concatenate([members[k] for k in d])
-            b_, t_ = sub_b.iloc[sel], sub_t.iloc[sel]
-            if b_["wind_speed"].nunique() < sub_b["wind_speed"].nunique():
-                continue  # a resample that lost a whole bin cannot be weighted like the set
-            vals.append(100.0 * (lifetime_del(t_, name, turbine_class, f_eq)
-                                 / lifetime_del(b_, name, turbine_class, f_eq) - 1.0))
+        dels = []
+        for table in (sub_b, sub_t):
+            total = np.zeros((seeds.size, speeds.size))
+            np.add.at(total, (s_idx, v_idx), table[name].to_numpy(float))
+            mean = total[draws].sum(axis=1)[keep] / n_draw[keep]  # per-bin mean damage rate
+            dels.append((mean @ w / (f_eq * w.sum())) ** (1.0 / m))
+        vals = 100.0 * (dels[1] / dels[0] - 1.0)
         ci[name] = (tuple(float(v) for v in np.quantile(vals, [(1 - confidence) / 2, (1 + confidence) / 2]))
-                    if vals else (math.nan, math.nan))
+                    if vals.size else (math.nan, math.nan))
     return FatigueChange(base, new, change, ci, float(confidence), rb, rt)

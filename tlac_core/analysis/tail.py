@@ -133,7 +133,7 @@ def refit(values, distribution: str, start: tuple[float, ...]) -> tuple[float, .
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         r = optimize.minimize(_gev_nll, theta0, args=(z,), method="Nelder-Mead",
-                              options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000})
+                              options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 2000})  # ~1e-5 of a quantile
     c, loc, log_scale = r.x
     return (float(c), mu + sd * float(loc), sd * math.exp(float(log_scale)))
 

@@ -134,3 +134,24 @@ def test_del_change_and_its_interval():
         assert ch.ci[name][0] == pytest.approx(-10.0, abs=1e-6) and ch.ci[name][1] == pytest.approx(-10.0, abs=1e-6)
     with pytest.raises(ConfigError, match="m"):
         damage_sum(ASTM, 0.0)
+
+
+def test_del_interval_is_the_seed_bootstrap_of_the_lifetime_del():
+    # 3 seeds x 2 speeds with different amplitudes; the interval by brute force over the same draws
+    amps_b = [(10.0, 2.0e7), (12.0, 3.0e7), (10.0, 2.4e7), (12.0, 2.6e7), (10.0, 1.8e7), (12.0, 3.3e7)]
+    amps_t = [(v, a * f) for (v, a), f in zip(amps_b, (0.95, 0.9, 1.0, 0.97, 0.92, 0.99), strict=True)]
+    base, tlac = _fatigue_runs(amps_b), _fatigue_runs(amps_t)
+    seeds = np.array([1, 1, 2, 2, 3, 3])  # _fatigue_runs numbers cases 1..6: pair them into 3 seeds
+    for r in (base, tlac):
+        r.cases["seed"] = seeds
+    ch = del_change(base, tlac, n_boot=40, seed=5)
+    rb, rt = damage_rates(base), damage_rates(tlac)
+    draws = np.random.default_rng(5).integers(0, 3, (40, 3))
+    vals = []
+    for d in draws:
+        rows = np.concatenate([np.flatnonzero(seeds == s + 1) for s in d])
+        if len(set(rb["wind_speed"].iloc[rows])) < 2:
+            continue
+        vals.append(100 * (lifetime_del(rt.iloc[rows], "tower_fa") / lifetime_del(rb.iloc[rows], "tower_fa") - 1))
+    np.testing.assert_allclose(ch.ci["tower_fa"], np.quantile(vals, [0.05, 0.95]), rtol=1e-9)
+    assert ch.ci["tower_fa"][0] < ch.change_pct["tower_fa"] < ch.ci["tower_fa"][1]

@@ -191,3 +191,14 @@ def test_report_intervals_bracket_the_change_when_the_turbulence_differs():
                 assert lo < v < hi and hi - lo > 0.1, (load, p, lo, v, hi)
     assert set(rep["fit"].values()) == {"gumbel"}
     assert all(lo < hi for lo, hi in rep["del_ci90_pct"].values())
+
+
+def test_sweep_grid_sits_on_the_preset(tmp_path):
+    from tlac_core.workflow.sweep import load_grid
+
+    f = tmp_path / "grid.toml"
+    f.write_text("[base]\np_lim = 0.7\n[grid]\nquantile = [0.8, 0.9]\n")
+    grid = load_grid(f, preset("paper"))
+    assert [p.quantile for p in grid] == [0.8, 0.9]
+    assert all((p.p_lim, p.ub_factor, p.long_buffer) == (0.7, 1.05, False) for p in grid)
+    assert all(p.ub_factor == 1.5 for p in load_grid(f))  # without a preset: the defaults
