@@ -202,3 +202,13 @@ def test_sweep_grid_sits_on_the_preset(tmp_path):
     assert [p.quantile for p in grid] == [0.8, 0.9]
     assert all((p.p_lim, p.ub_factor, p.long_buffer) == (0.7, 1.05, False) for p in grid)
     assert all(p.ub_factor == 1.5 for p in load_grid(f))  # without a preset: the defaults
+
+
+def test_report_options_reject_bad_input(capsys, tmp_path):
+    from tlac_core.cli import main
+
+    assert main(["report", "tlac", "--n-boot", "many", "--cache-dir", str(tmp_path)]) == 2
+    assert "--n-boot: got 'many'; allowed: an integer in 0..10000" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse: the choices are listed
+        main(["report", "tlac", "--preset", "fast"])
+    assert exc.value.code == 2 and "paper" in capsys.readouterr().err
