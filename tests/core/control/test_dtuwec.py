@@ -1,0 +1,146 @@
+"""The real DTUWEC stage (extra ``dtuwec``): its files, the generator-servo convention read from DTU's
+own ``generator_servo.so``, private library copies, and the warm-up.
+
+Skipped when the extra is not installed, unless ``TLAC_REQUIRE_DTUWEC=1`` (set by test.sh), which
+turns the skip into a failure.
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from tlac_core.control import dtuwec
+from tlac_core.control.baseline import load_controller
+
+
+def _files():
+    try:
+        return dtuwec.find_dtuwec()
+    except dtuwec.DtuwecUnavailable as exc:
+        if os.environ.get("TLAC_REQUIRE_DTUWEC") == "1":
+            pytest.fail(f"TLAC_REQUIRE_DTUWEC=1 but {exc}")
+        pytest.skip(str(exc))
+
+
+@pytest.fixture(scope="module")
+def files():
+    return _files()
+
+
+def _servo_run(files, q_ref, omega, n_steps, dt=0.01):
+    """Drive a private copy of generator_servo.so with the HAWC2 htc constants (array 1: time,
+    torque reference, LSS speed, shaft moment) and return its last output array."""
+    servo = files.servo_constants()
+    lib = dtuwec.private_copy(files.servo, files, "init_generator_servo",
+                              [servo.get(i + 1, 0.0) for i in range(7)])
+    update = dtuwec._update_routine(lib, "update_generator_servo")
+    inp, out = np.zeros(100), np.zeros(100)
+    for k in range(1, n_steps + 1):
+        inp[:4] = k * dt, q_ref, omega, 0.0
+        update(inp.ctypes.data, out.ctypes.data)
+    return out
+
+
+def test_htc_constants_are_the_published_dtuwec_tuning(files):
+    """The shipped htc holds the DTU 10 MW tuning the baseline TOML quotes (v9 constants)."""
+    c, s = files.constants(), files.servo_constants()
+    assert (c[1], c[2], c[3], c[4]) == (10000.0, 0.628, 1.005, 15.6e6)
+    assert (c[11], c[12], c[13], c[16], c[17]) == (13013100.0, 0.683456e8, 0.153367e8, 1.06713, 0.242445)
+    assert (s[3], s[4]) == (15.6e6, 0.94)
+
+
+def test_generator_servo_puts_reference_over_efficiency_on_the_shaft(files):
+    """DTU's generator_servo.so (20 Hz, 0.9 damping, settled after 10 s): a 5 MN m reference at
+    0.9 rad/s gives 5e6 / 0.94 N m on the low-speed shaft and 5e6 x 0.9 W electrical, so the
+    DTUWEC's torque reference is the electrical-side torque."""
+    out = _servo_run(files, 5.0e6, 0.9, 1000)
+    assert -out[0] == pytest.approx(5.0e6 / 0.94, rel=1e-9)  # output 1: LSS torque (negative)
+    assert out[1] == pytest.approx(5.0e6 * 0.9, rel=1e-9)  # output 2: electrical power
+    assert out[6] == pytest.approx(0.94)  # output 7: efficiency
+    # above the pull-out torque the shaft torque is capped at 15.6e6 N m before the efficiency
+    out = _servo_run(files, 15.0e6, 1.0, 1000)
+    assert -out[0] == pytest.approx(15.6e6, rel=1e-9)
+    assert out[1] == pytest.approx(15.6e6 * 0.94, rel=1e-9)
+
+
+def test_baseline_toml_holds_the_dtuwec_constants_at_the_shaft(files):
+    """The baseline's torque reference is the shaft torque, so its K and torque PI gains are the
+    DTUWEC's divided by the servo's efficiency; the shaft torque cap is the servo's pull-out torque."""
+    p, c, s = load_controller(), files.constants(), files.servo_constants()
+    eta = s[4]
+    assert p.optimal_gain * eta == pytest.approx(c[11], rel=1e-6)
+    assert p.torque_kp * eta == pytest.approx(c[12], rel=1e-5)
+    assert p.torque_ki * eta == pytest.approx(c[13], rel=1e-5)
+    assert p.max_torque_rate * eta == pytest.approx(c[4] / (c[33] + 0.01), rel=1e-4)
+    assert p.max_generator_torque == s[3]
+    assert (p.rated_speed, p.min_speed) == (pytest.approx(c[3], rel=1e-5), pytest.approx(c[2], rel=1e-5))
+
+
+def _signals(omega, pitch, wind, power):
+    n = len(omega)
+    return {"rotor_speed": np.asarray(omega, float), "pitch": np.asarray(pitch, float),
+            "hub_wind_speed": np.asarray(wind, float), "power_electrical": np.asarray(power, float),
+            "tower_top_velocity": np.zeros(n), "generator_torque_reference": np.zeros(n)}
+
+
+def _drive(stage, signals, n_steps):
+    torque = []
+    for _ in range(n_steps):
+        stage.step(signals)
+        torque.append(signals["generator_torque_reference"].copy())
+    return np.array(torque)
+
+
+def test_each_case_has_its_own_library_state(files):
+    """Two cases in one batch give, bit for bit, what each gives alone (a shared Fortran state
+    would mix their filters and integrators)."""
+    a = _signals([0.70], [0.0], [8.0], [3.0e6])
+    b = _signals([0.95], [0.05], [11.0], [9.0e6])
+    both = _signals([0.70, 0.95], [0.0, 0.05], [8.0, 11.0], [3.0e6, 9.0e6])
+    out = []
+    for sig in (a, b, both):
+        stage = dtuwec.DtuwecController(files, warmup=5.0)
+        stage.reset(sig, 0.05)
+        out.append(_drive(stage, sig, 100))
+    assert not np.allclose(out[0][:, 0], out[1][:, 0])
+    np.testing.assert_array_equal(out[2][:, 0], out[0][:, 0])
+    np.testing.assert_array_equal(out[2][:, 1], out[1][:, 0])
+
+
+def test_warm_up_hands_over_at_the_initial_operating_point(files):
+    """Below rated (0.75 rad/s, K Omega^2 region) the shaft torque demand is K Omega^2 / eta; above
+    rated (16 m/s, 12.43 deg, rated speed) the pitch demand is the initial pitch and the shaft torque
+    P_rated / (eta Omega_rated): the DTUWEC starts where our initial state is."""
+    k, eta, rated = 13013100.0, 0.94, 1.005
+    sig = _signals([0.75, rated], [0.0, math.radians(12.43)], [9.0, 16.0], [k * 0.75**3, 10e6])
+    stage = dtuwec.DtuwecController(files)
+    stage.reset(sig, 0.05)
+    assert sig["dtuwec_status"].tolist() == [0.0, 0.0]
+    assert sig["generator_torque_reference"][0] == pytest.approx(k * 0.75**2 / eta, rel=1e-3)
+    assert sig["generator_torque_reference"][1] == pytest.approx(10e6 / (eta * rated), rel=1e-3)
+    assert math.degrees(sig["pitch_reference"][1]) == pytest.approx(12.43, abs=0.02)
+    assert math.degrees(sig["pitch_reference"][0]) == pytest.approx(0.0, abs=0.01)
+
+
+def test_missing_extra_names_the_install_command(monkeypatch):
+    monkeypatch.setattr(dtuwec.importlib_util, "find_spec", lambda name: None)
+    with pytest.raises(dtuwec.DtuwecUnavailable, match=r"tlac\[dtuwec\]"):
+        dtuwec.find_dtuwec()
+
+
+def test_type2_constants_reads_one_named_block():
+    text = """begin type2_dll; name a ; begin init ;
+      constant 1 2.5 ; x
+    end init ;
+    end type2_dll;
+    begin type2_dll;
+      name b ;
+      begin init ;
+        constant   1  -1e3  ; y
+        constant 12 7 ;
+      end init ;"""
+    assert dtuwec.type2_constants(text, "b") == {1: -1000.0, 12: 7.0}
+    with pytest.raises(ValueError, match="'c'"):
+        dtuwec.type2_constants(text, "c")
