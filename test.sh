@@ -2,6 +2,9 @@
 # Install what the tests need on a fresh Debian machine and run the whole suite.
 #   - Debian's Chromium (headless browser tests; needs root or sudo, installed once)
 #   - a virtual environment .venv with tlac and its [test] extra, versions from constraints.txt
+#   - the real DTUWEC for the oracle tests: the [dtuwec] extra (Intel runtime) and DTU's files
+#     (h2lib-tests, without its HAWC2 requirements); about 25 s and 1.3 GB. TLAC_SKIP_DTUWEC=1 leaves
+#     them out (the DTUWEC tests then skip); otherwise TLAC_REQUIRE_DTUWEC=1 makes a skip a failure.
 # Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -15,7 +18,13 @@ if [ ! -x /usr/bin/chromium ]; then
 fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[test]"
+extras=test
+[ "${TLAC_SKIP_DTUWEC:-0}" = 1 ] || extras=test,dtuwec
+.venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[$extras]"
+if [ "$extras" = test,dtuwec ]; then
+  .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt --no-deps h2lib-tests
+  export TLAC_REQUIRE_DTUWEC=1
+fi
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback

@@ -28,10 +28,13 @@ from tlac_core.schema import ConfigError, canonical_json, to_dict
 from tlac_core.turbine.definition import TurbineDefinition, load_turbine
 from tlac_core.turbine.model import TurbineModel
 
-__all__ = ["MODEL_VERSION", "Setup", "default_setup"]
+__all__ = ["MODEL_VERSION", "CONTROLLER_STAGES", "Setup", "default_setup"]
 
 #: Bump when a change to the physics or the controllers changes results of unchanged inputs.
 MODEL_VERSION = 3
+
+#: the closed loop's controller stage (DTUWEC oracle hook)
+CONTROLLER_STAGES = ("baseline", "dtuwec")
 
 
 @dataclass(frozen=True)
@@ -46,8 +49,13 @@ class Setup:
     box: BoxConfig = field(default_factory=BoxConfig)
     estimator: EstimatorConfig = field(default_factory=load_estimator_config)
     n_elements: int = 18
+    # --- DTUWEC oracle hook (tlac_core/control/dtuwec.py, extra "dtuwec"): "dtuwec" runs DTU's
+    # compiled controller in place of the baseline; it has no power set-point input (no derating)
+    controller_stage: str = "baseline"
 
     def __post_init__(self) -> None:
+        if self.controller_stage not in CONTROLLER_STAGES:
+            raise ConfigError("controller_stage", self.controller_stage, f"one of {CONTROLLER_STAGES}")
         if self.strategy not in DERATING_STRATEGIES:
             raise ConfigError("strategy", self.strategy, f"one of {DERATING_STRATEGIES}")
         if not 6 <= self.n_elements <= 60:
@@ -55,7 +63,7 @@ class Setup:
 
     @property
     def controller_name(self) -> str:
-        return "baseline"
+        return self.controller_stage  # "baseline" unless the DTUWEC oracle hook is used
 
     def model(self) -> TurbineModel:
         return TurbineModel(self.turbine, self.n_elements, self.site.air_density)
@@ -67,8 +75,12 @@ class Setup:
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
         """The stages of a batch, in the order the engine runs them: the wind-condition estimator
         (recorded in every run), then the baseline controller."""
-        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
-                BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
+        if self.controller_stage == "dtuwec":  # DTUWEC oracle hook: the optional extra, imported on use
+            from tlac_core.control.dtuwec import DtuwecController
+            control: Stage = DtuwecController()
+        else:
+            control = BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)
+        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator), control]
 
     def descriptor(self) -> dict[str, Any]:
         """Canonical description (SI) of everything here, for store keys and metadata (a fresh

@@ -31,6 +31,8 @@ class TlacSetup(Setup):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.controller_stage != "baseline":  # the DTUWEC has no power set-point input
+            raise ConfigError("controller_stage", self.controller_stage, "baseline (TLAC derates through it)")
         if self.thresholds is None:
             raise ConfigError("thresholds", None, "a threshold table computed from baseline runs")
         if not self.cutoff > 0:

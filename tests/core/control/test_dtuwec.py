@@ -144,3 +144,29 @@ def test_type2_constants_reads_one_named_block():
     assert dtuwec.type2_constants(text, "b") == {1: -1000.0, 12: 7.0}
     with pytest.raises(ValueError, match="'c'"):
         dtuwec.type2_constants(text, "c")
+
+
+def test_setup_hook_selects_the_dtuwec_and_keys_its_runs_apart(files, model, monkeypatch):
+    from tlac_core.control.baseline import BaselineController
+    from tlac_core.schema import ConfigError
+    from tlac_core.simulation import setup as setup_mod
+    monkeypatch.setattr(setup_mod, "WindEstimator", lambda tables, config: "estimator")  # no tables needed
+    monkeypatch.setattr(setup_mod.Setup, "estimator_tables", lambda self, model, cache_dir=None: None)
+    base, oracle = setup_mod.default_setup(), setup_mod.default_setup(controller_stage="dtuwec")
+    assert oracle.controller_name == "dtuwec" and base.controller_name == "baseline"
+    assert oracle.digest != base.digest
+    assert isinstance(oracle.stages(model, [])[-1], dtuwec.DtuwecController)
+    assert isinstance(base.stages(model, [])[-1], BaselineController)
+    with pytest.raises(ConfigError, match="controller_stage"):
+        setup_mod.default_setup(controller_stage="openfast")
+
+
+def test_tlac_setup_refuses_the_dtuwec():
+    from tlac_core.control.tlac import TlacParams
+    from tlac_core.schema import ConfigError
+    from tlac_core.simulation.setup import default_setup
+    from tlac_core.simulation.tlac_setup import TlacSetup
+    base = default_setup()
+    with pytest.raises(ConfigError, match="controller_stage"):
+        TlacSetup(turbine=base.turbine, controller=base.controller, controller_stage="dtuwec",
+                  tlac=TlacParams(), thresholds=object(), cutoff=0.1)
