@@ -170,3 +170,24 @@ def test_tlac_setup_refuses_the_dtuwec():
     with pytest.raises(ConfigError, match="controller_stage"):
         TlacSetup(turbine=base.turbine, controller=base.controller, controller_stage="dtuwec",
                   tlac=TlacParams(), thresholds=object(), cutoff=0.1)
+
+
+def test_no_update_input_takes_a_power_reference(files):
+    """Above rated (16 m/s), an extra input 13..60 set to 5 MW (a would-be power reference) for 10 s:
+    13-15 add to the blade pitch demands (so the probe sees inputs), none changes the torque
+    demand or the power reference output; input 12 is the last measurement the build reads."""
+    extra = list(range(12, 60))  # 0-based indices of inputs 13..60
+    n = 1 + len(extra)
+    sig = _signals([1.005] * n, [math.radians(12.43)] * n, [16.0] * n, [10e6] * n)
+    stage = dtuwec.DtuwecController(files, warmup=30.0)
+    stage.reset(sig, 0.05)
+    for _ in range(200):
+        for case, idx in enumerate(extra, start=1):
+            stage.inp[case, idx] = 5e6
+        stage.step(sig)
+    out = stage.out
+    changed_pitch = [idx + 1 for case, idx in enumerate(extra, start=1) if out[case, 1] != out[0, 1]]
+    assert changed_pitch == [13]  # blade 1; 14 and 15 act on blades 2 and 3
+    assert out[1:4, 2:4].max() > out[0, 2]
+    np.testing.assert_array_equal(out[1:, 0], out[0, 0])  # torque demand
+    np.testing.assert_array_equal(out[1:, 4], out[0, 4])  # power reference output
