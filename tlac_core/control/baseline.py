@@ -1,21 +1,42 @@
 """DTU Wind Energy Controller-like baseline: generator torque and collective pitch, with derating.
 
-Torque: a PI controller on the filtered rotor speed whose output is clamped between limits, as in
-the DTUWEC. Its reference switches between the minimum and the rated speed at their midpoint;
-near the minimum speed the limits are [0, K Omega^2], near rated speed [K Omega^2, P_ref / (eta
-Omega)], so between the two speeds the clamp holds the torque on the optimal K Omega^2 curve and
-above rated power it holds constant power. Pitch: a PI controller on the rotor-speed error with
-the gain schedule 1 / (1 + theta/KK1 + theta^2/KK2) on the filtered pitch, the integrator clamped
-between the wind-speed-dependent minimum pitch and the maximum pitch (anti-windup), and a rate
-limit on the demand.
+Torque: a PI controller on the filtered rotor speed Omega whose output is clamped between limits
+that follow DTU's build of the DTUWEC (BasicDTUController 0.5, ``torquecontroller`` in
+``turbine_controller.f90``; our torque is the shaft torque, so every torque below is the DTUWEC's
+divided by the generator efficiency eta). Its reference switches between the minimum and the
+rated speed at their midpoint. With K the optimal gain, r the limit-opening speed ratio (DTUWEC
+constant 35, 0.95) and ramp(x, a, b) = clip((x - a) / (b - a), 0, 1) (the build's
+``switch_spline``, which is linear: called in tests/core/control/test_dtuwec.py):
 
-Derating: the power set-point ``power_setpoint`` (fraction of rated, default 1) lowers the power
-cap P_ref = P_sp P_rated. With the ``torque`` strategy the speed reference stays at rated and
-the pitch sheds the surplus; with the ``speed`` strategy the speed reference drops along the
-cubic power law through the rated point, Omega_ref = Omega_rated P_sp^(1/3) (clipped to the
-minimum speed), so P_sp = 1 regulates to rated speed. (The optimal-torque curve K Omega^3 eta
-reaches rated power at 8.93 rpm with the DTUWEC K, below rated speed: anchoring the law on it
-would derate a turbine asked for full power.)
+- full load: Q_full = min(P / (eta max(Omega, Omega_min)), Q_max), constant power;
+- partial load, lower: min(K Omega^2 ramp(Omega, Omega_min, Omega_min / r), K ((2r - 1) Omega_r)^2);
+- partial load, upper: max(K Omega^2 (1 - x) + Q_full x, K (Omega_min / r)^2), with
+  x = ramp(Omega, (2r - 1) Omega_r, r Omega_r);
+- switch on the measured pitch theta: s = ramp(theta, theta_min, theta_min + band) (band: constant
+  34, 2 deg), latched to 1 once theta >= theta_min + band and released when theta <= theta_min +
+  0.01 rad (hard-coded in the DTUWEC); limits = (1 - s) partial + s Q_full, lower <= upper.
+
+So the rotor is held at the minimum speed until the torque reaches K (Omega_min / r)^2, then runs at
+that torque up to Omega_min / r, follows K Omega^2 up to (2r - 1) Omega_r, and holds K ((2r - 1)
+Omega_r)^2 until the upper limit closes onto constant power at r Omega_r. Pitch: a PI controller on
+the rotor-speed error with the gain schedule 1 / (1 + theta/KK1 + theta^2/KK2) on the filtered
+pitch, the integrator clamped between the wind-speed-dependent minimum pitch and the maximum pitch
+(anti-windup), and a rate limit on the demand.
+
+Derating: the power set-point ``power_setpoint`` (fraction of rated, default 1) sets P = P_sp
+P_rated in Q_full. With the ``torque`` strategy the speed reference stays at rated and the pitch
+sheds the surplus; with the ``speed`` strategy the speed reference drops along the cubic power law
+through the rated point, Omega_ref = Omega_rated P_sp^(1/3) (clipped to the minimum speed), so P_sp
+= 1 regulates to rated speed (K Omega^3 eta reaches rated power at 8.93 rpm, below rated speed:
+a law anchored on it would derate a turbine asked for full power). Omega_r in the limits is the
+speed reference: the rated speed with the torque strategy, Omega_ref with the speed strategy (the
+envelope the DTUWEC would have if its rated power and speed, constants 1 and 3, were set to the
+derated point). Below P_sp = 1 the upper
+limit is in addition capped at max(U_1 - D, Q_full), where U_1 is the upper limit at P_sp = 1 and
+rated reference and D = (1 - P_sp) P_rated / (eta max(Omega, Omega_min)) the constant-power torque
+the set-point removes: without it the torque strategy would keep K Omega^2 (up to 9.6 MW at P_sp =
+0.8) between 0.85 and 0.95 rad/s; with it the power never exceeds the set-point by more than the
+DTUWEC's own envelope exceeds rated power near rated speed. At P_sp = 1 the cap is not applied.
 """
 
 from __future__ import annotations
@@ -24,6 +45,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -34,9 +56,12 @@ from tlac_core.turbine.sensors import Channel
 from tlac_core.turbine.steady import Schedule
 
 __all__ = ["BaselineParams", "BaselineController", "load_controller", "DERATING_STRATEGIES", "schedule_for",
-           "derated_speed"]
+           "derated_speed", "TorqueLimits", "torque_limits", "ramp"]
 
 DERATING_STRATEGIES = ("torque", "speed")
+#: pitch above the minimum pitch [rad] at or below which the full-load switch is released
+#: (hard-coded 0.01 rad in the DTUWEC's torquecontroller)
+FULL_LOAD_RELEASE_PITCH = 0.01
 
 
 @dataclass(frozen=True)
@@ -69,6 +94,13 @@ class BaselineParams(Params):
                                               hi=100.0)
     min_pitch: tuple[float, ...] = param(unit="rad", edge="deg", help="minimum pitch at those wind speeds",
                                          lo=-0.2, hi=0.5)
+    torque_limit_speed_ratio: float = param(unit="-", help="limit-opening speed ratio r: the torque limits open "
+                                            "between Omega_min and Omega_min / r and between (2r - 1) and r times the "
+                                            "speed reference (DTUWEC constant 35)", lo=0.5, hi=1.0, lo_open=True,
+                                            hi_open=True)
+    full_load_pitch_band: float = param(unit="rad", edge="deg", help="pitch above the minimum pitch over which the "
+                                        "torque limits switch to constant power (DTUWEC constant 34)",
+                                        lo=FULL_LOAD_RELEASE_PITCH, hi=0.5, lo_open=True)
 
     def _check(self) -> None:
         if self.min_speed >= self.rated_speed:
@@ -78,6 +110,10 @@ class BaselineParams(Params):
             raise ConfigError("min_pitch_deg", len(self.min_pitch), f"{len(self.min_pitch_wind)} values")
         if np.any(np.diff(self.min_pitch_wind) <= 0):
             raise ConfigError("min_pitch_wind", self.min_pitch_wind, "strictly increasing wind speeds")
+        r = self.torque_limit_speed_ratio
+        if self.min_speed / r >= (2 * r - 1) * self.rated_speed:
+            raise ConfigError("torque_limit_speed_ratio", r, "a ratio for which min_speed / r < (2 r - 1) x "
+                              "rated_speed (the two limit-opening bands must not overlap)")
 
 
 def load_controller(path: str | Path | None = None) -> BaselineParams:
@@ -106,6 +142,54 @@ def schedule_for(p: BaselineParams, efficiency: float, power_setpoint: float = 1
     power = power_setpoint * p.rated_power
     rated = p.rated_speed if strategy == "torque" else float(derated_speed(p, power_setpoint))
     return Schedule(p.min_speed, rated, power, p.optimal_gain, p.min_pitch_wind, p.min_pitch)
+
+
+def ramp(x, a, b):
+    """0 at or below ``a``, 1 at or above ``b``, linear between (the DTUWEC build's switch_spline)."""
+    return np.clip((np.asarray(x, float) - a) / (b - a), 0.0, 1.0)
+
+
+class TorqueLimits(NamedTuple):
+    lower: np.ndarray  #: lower torque limit [N m, low-speed shaft]
+    upper: np.ndarray  #: upper torque limit [N m, low-speed shaft]
+    switch: np.ndarray  #: partial (0) to full load (1) switch s [-]
+    full_load: np.ndarray  #: the switch's latch after this step (bool)
+
+
+def torque_limits(p: BaselineParams, efficiency: float, omega, pitch, min_pitch, full_load,
+                  power_setpoint=1.0, speed_reference=None) -> TorqueLimits:
+    """The DTUWEC's torque limits (module docstring) at filtered rotor speed ``omega`` [rad/s],
+    measured pitch ``pitch`` [rad], minimum pitch ``min_pitch`` [rad], the latch ``full_load`` of
+    the previous step (bool), ``power_setpoint`` (fraction of rated) and ``speed_reference``
+    [rad/s] (the rated speed the limits open around; default rated_speed)."""
+    omega = np.asarray(omega, float)
+    p_sp = np.broadcast_to(np.asarray(power_setpoint, float), omega.shape)
+    w_ref = p.rated_speed if speed_reference is None else speed_reference
+    lower, upper, q_full = _envelope(p, efficiency, omega, p_sp * p.rated_power, w_ref)
+    band_top = min_pitch + p.full_load_pitch_band
+    latch = np.where(pitch >= band_top, True, np.where(pitch <= min_pitch + FULL_LOAD_RELEASE_PITCH, False, full_load))
+    s = np.where(latch, 1.0, ramp(pitch, min_pitch, band_top))
+    lower = (1.0 - s) * lower + s * q_full
+    upper = (1.0 - s) * upper + s * q_full
+    if np.any(p_sp != 1.0):  # derated: the rated envelope lowered by the constant-power torque removed
+        _, upper_1, q_full_1 = _envelope(p, efficiency, omega, p.rated_power, p.rated_speed)
+        upper_1 = (1.0 - s) * upper_1 + s * q_full_1
+        upper = np.where(p_sp != 1.0, np.minimum(upper, np.maximum(upper_1 - (q_full_1 - q_full), q_full)), upper)
+    upper = np.minimum(upper, p.max_generator_torque)
+    return TorqueLimits(np.minimum(lower, upper), upper, s, latch)
+
+
+def _envelope(p: BaselineParams, efficiency: float, omega, power, w_ref):
+    """Partial-load lower and upper limits and the full-load torque Q_full [N m]."""
+    k, r = p.optimal_gain, p.torque_limit_speed_ratio
+    q_full = np.minimum(power / (efficiency * np.maximum(omega, p.min_speed)), p.max_generator_torque)
+    w_open = p.min_speed / r
+    w_close = (2.0 * r - 1.0) * w_ref
+    k_omega2 = k * omega * omega
+    lower = np.minimum(k_omega2 * ramp(omega, p.min_speed, w_open), k * w_close * w_close)
+    x = ramp(omega, w_close, r * w_ref)
+    upper = np.maximum(k_omega2 * (1.0 - x) + q_full * x, k * w_open * w_open)
+    return lower, upper, q_full
 
 
 class BaselineController:
@@ -147,6 +231,8 @@ class BaselineController:
         self.pitch_rate.reset(pitch)
         torque0 = signals["generator_torque_reference"]
         self.torque_rate.reset(torque0)
+        # the full-load latch as the DTUWEC sets it on its way to the initial pitch
+        self.full_load = pitch >= self._min_pitch(signals["hub_wind_speed"]) + p.full_load_pitch_band
         # integrators start where they hold the initial operating point
         self.pitch_int = np.array(pitch, float)
         self.torque_int = np.array(torque0, float)
@@ -167,20 +253,16 @@ class BaselineController:
         p_sp = signals.get("power_setpoint", np.ones(n))
         gain = signals.get("pitch_gain_factor", np.ones(n))
         omega = self.speed_filter.step(signals["rotor_speed"])
-        omega_pos = np.maximum(omega, 1e-3)
         min_pitch = self._min_pitch(self.wind_filter.step(signals["hub_wind_speed"]))
-        power_ref = p_sp * p.rated_power
         rated = p.rated_speed if self.strategy == "torque" else derated_speed(p, p_sp)
 
-        # torque: PI on the speed error, clamped by the region's limits (anti-windup by clamping)
-        q_opt = np.minimum(p.optimal_gain * omega * omega, p.max_generator_torque)
-        q_cap = np.minimum(power_ref / (self.efficiency * omega_pos), p.max_generator_torque)
+        # torque: PI on the speed error, clamped by the DTUWEC's limits (anti-windup by clamping)
+        lim = torque_limits(p, self.efficiency, omega, signals["pitch"], min_pitch, self.full_load, p_sp, rated)
+        self.full_load = lim.full_load
         near_min = omega < 0.5 * (p.min_speed + rated)
-        lo = np.where(near_min, 0.0, np.minimum(q_opt, q_cap))
-        hi = np.where(near_min, np.minimum(q_opt, q_cap), q_cap)
         err_q = omega - np.where(near_min, p.min_speed, rated)
-        self.torque_int = np.clip(self.torque_int + p.torque_ki * err_q * dt, lo, hi)
-        torque = self.torque_rate.step(np.clip(self.torque_int + p.torque_kp * err_q, lo, hi))
+        self.torque_int = np.clip(self.torque_int + p.torque_ki * err_q * dt, lim.lower, lim.upper)
+        torque = self.torque_rate.step(np.clip(self.torque_int + p.torque_kp * err_q, lim.lower, lim.upper))
 
         # pitch: gain-scheduled PI on the speed error above the speed reference
         theta = self.pitch_filter.step(signals["pitch"])

@@ -88,6 +88,22 @@ def test_derating_torque_and_speed_strategies(model, params):
     assert _tail(speed, "thrust").mean() < _tail(torque, "thrust").mean()
 
 
+def test_torque_limits_near_the_minimum_speed_and_derated_below_rated(model, params):
+    """The DTUWEC's limits in closed loop. At 8 m/s the aerodynamic torque at the minimum speed lies
+    between K Omega_min^2 (5.46e6 N m at the shaft) and the cap K (Omega_min / 0.95)^2 (6.05e6 N m),
+    so the torque PI holds the minimum speed, 0.628 rad/s (as the DTUWEC build does; K Omega^2
+    limits would let the rotor run up to 6.16 rpm). At 11 m/s with P_sp = 0.8 and the torque
+    strategy, where the optimal curve K Omega^3 eta would give 9.6 MW near 0.9 rad/s, the power is
+    8 MW +- 2 %."""
+    res = _run(model, params, [8.0, 11.0], 100.0, stages=[ConstantSetpoint(np.array([1.0, 0.8]))])
+    omega = _tail(res, "rotor_speed").mean(1)
+    torque = _tail(res, "generator_torque_reference").mean(1)
+    k = 13013100 / 0.94  # DTUWEC constant 11 over the servo efficiency
+    assert k * 0.628**2 < torque[0] < k * (0.628 / 0.95) ** 2  # DTUWEC constants 2 and 35
+    assert omega[0] == pytest.approx(0.628, rel=1e-3)
+    assert _tail(res, "power_electrical").mean(1)[1] == pytest.approx(8e6, rel=0.02)
+
+
 def test_speed_strategy_reference_formula(params):
     """The speed strategy's reference: rated speed (9.6 rpm, DTU 10 MW) at P_sp = 1 and above,
     9.6 x P_sp^(1/3) rpm below, never under the minimum speed (6 rpm at P_sp <= (6/9.6)^3)."""

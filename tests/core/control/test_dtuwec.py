@@ -5,6 +5,7 @@ Skipped when the extra is not installed, unless ``TLAC_REQUIRE_DTUWEC=1`` (set b
 turns the skip into a failure.
 """
 
+import ctypes
 import math
 import os
 
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 from tlac_core.control import dtuwec
-from tlac_core.control.baseline import load_controller
+from tlac_core.control.baseline import load_controller, ramp
 
 
 def _files():
@@ -76,6 +77,26 @@ def test_baseline_toml_holds_the_dtuwec_constants_at_the_shaft(files):
     assert p.max_torque_rate * eta == pytest.approx(c[4] / (c[33] + 0.01), rel=1e-4)
     assert p.max_generator_torque == s[3]
     assert (p.rated_speed, p.min_speed) == (pytest.approx(c[3], rel=1e-5), pytest.approx(c[2], rel=1e-5))
+    assert p.torque_limit_speed_ratio == pytest.approx(c[35] * 0.01)  # constant 35 in %
+    assert p.full_load_pitch_band == pytest.approx(math.radians(c[34]))  # constant 34 in deg
+
+
+def test_build_switch_spline_is_the_linear_ramp_of_the_baseline(files):
+    """The build's own switch_spline (exported by the library), which blends its torque limits, is
+    linear between its end points: 0.25 at a quarter (the public source's cubic gives 0.156)."""
+    c = files.constants()
+    lib = dtuwec.private_copy(files.controller, files, "init_regulation_advanced",
+                              [c.get(i + 1, 0.0) for i in range(100)])
+    fn = lib.dtu_we_controller_fcns_mp_switch_spline_
+    fn.restype = ctypes.c_double
+
+    def spline(x, a, b):
+        return fn(*(ctypes.byref(ctypes.c_double(v)) for v in (x, a, b)))
+
+    for a, b in ((0.0, 1.0), (0.628, 0.628 / 0.95), (0.9045, 0.95475)):
+        xs = a + (b - a) * np.array([-0.5, 0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.5])
+        np.testing.assert_allclose([spline(x, a, b) for x in xs], ramp(xs, a, b), atol=1e-12)
+    assert spline(0.25, 0.0, 1.0) == pytest.approx(0.25)
 
 
 def _signals(omega, pitch, wind, power):

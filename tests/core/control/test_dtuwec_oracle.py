@@ -27,8 +27,8 @@ from tlac_core.wind.field import WindField
 pytestmark = pytest.mark.slow
 
 SETUP = default_setup()
-#: 8 m/s: the DTUWEC build holds the minimum speed up to K (Omega_min / 0.95)^2 (see the xfail)
-STEADY = [u for u in np.arange(5.0, 25.0) if u != 8.0]
+#: 8 m/s: the DTUWEC build holds the rotor near the minimum speed at K (Omega_min / 0.95)^2
+STEADY = list(np.arange(5.0, 25.0))
 CHANNELS = ("rotor_speed", "pitch", "power_electrical", "generator_torque_reference")
 
 
@@ -62,7 +62,7 @@ def _settled(res, seconds=30.0):
 @pytest.fixture(scope="module")
 def steady(files):
     """Each case starts from the operating point of a wind 0.5 m/s higher and settles for 150 s."""
-    speeds = np.array(STEADY + [8.0])
+    speeds = np.array(STEADY)
     base, ref = _both(files, uniform_field(speeds), speeds, speeds + 0.5, 150.0)
     return speeds, _settled(base), _settled(ref)
 
@@ -71,20 +71,10 @@ def test_steady_winds_5_to_24_match_the_dtuwec(steady):
     """Settled rotor speed, electrical power and shaft torque within 1 %, pitch within 1 % or
     0.05 deg (it is 0 from 7 to 11 m/s)."""
     speeds, base, ref = steady
-    sel = speeds != 8.0
     for name in ("rotor_speed", "power_electrical", "generator_torque_reference"):
-        np.testing.assert_allclose(base[name][sel], ref[name][sel], rtol=0.01, err_msg=name)
-    pitch_b, pitch_r = np.degrees(base["pitch"][sel]), np.degrees(ref["pitch"][sel])
+        np.testing.assert_allclose(base[name], ref[name], rtol=0.01, err_msg=name)
+    pitch_b, pitch_r = np.degrees(base["pitch"]), np.degrees(ref["pitch"])
     assert np.all(np.abs(pitch_b - pitch_r) <= np.maximum(0.01 * np.abs(pitch_r), 0.05)), (pitch_b, pitch_r)
-
-
-@pytest.mark.xfail(strict=True, reason="the DTUWEC 0.5 build caps the torque near the minimum speed at "
-                   "K (Omega_min / 0.95)^2 and so holds 6.0 rpm at 8 m/s; the baseline follows K Omega^2 "
-                   "(6.16 rpm): a control-law difference reported for baseline.py")
-def test_steady_8_m_s_matches_the_dtuwec(steady):
-    speeds, base, ref = steady
-    i = int(np.flatnonzero(speeds == 8.0)[0])
-    assert base["rotor_speed"][i] == pytest.approx(ref["rotor_speed"][i], rel=0.01)
 
 
 @pytest.fixture(scope="module")
