@@ -47,6 +47,7 @@ from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from tlac_core.control import filters
@@ -144,11 +145,6 @@ def schedule_for(p: BaselineParams, efficiency: float, power_setpoint: float = 1
     return Schedule(p.min_speed, rated, power, p.optimal_gain, p.min_pitch_wind, p.min_pitch)
 
 
-def ramp(x, a, b):
-    """0 at or below ``a``, 1 at or above ``b``, linear between (the DTUWEC build's switch_spline)."""
-    return np.clip((np.asarray(x, float) - a) / (b - a), 0.0, 1.0)
-
-
 class TorqueLimits(NamedTuple):
     lower: np.ndarray  #: lower torque limit [N m, low-speed shaft]
     upper: np.ndarray  #: upper torque limit [N m, low-speed shaft]
@@ -162,34 +158,73 @@ def torque_limits(p: BaselineParams, efficiency: float, omega, pitch, min_pitch,
     measured pitch ``pitch`` [rad], minimum pitch ``min_pitch`` [rad], the latch ``full_load`` of
     the previous step (bool), ``power_setpoint`` (fraction of rated) and ``speed_reference``
     [rad/s] (the rated speed the limits open around; default rated_speed)."""
-    omega = np.asarray(omega, float)
-    p_sp = np.broadcast_to(np.asarray(power_setpoint, float), omega.shape)
+    omega = np.ascontiguousarray(omega, dtype=float)
+    shape = omega.shape
+
+    def arr(v, dtype=float):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype), shape)).ravel()
+
     w_ref = p.rated_speed if speed_reference is None else speed_reference
-    lower, upper, q_full = _envelope(p, efficiency, omega, p_sp * p.rated_power, w_ref)
-    band_top = min_pitch + p.full_load_pitch_band
-    latch = np.where(pitch >= band_top, True, np.where(pitch <= min_pitch + FULL_LOAD_RELEASE_PITCH, False, full_load))
-    s = np.where(latch, 1.0, ramp(pitch, min_pitch, band_top))
-    lower = (1.0 - s) * lower + s * q_full
-    upper = (1.0 - s) * upper + s * q_full
-    if np.any(p_sp != 1.0):  # derated: the rated envelope lowered by the constant-power torque removed
-        _, upper_1, q_full_1 = _envelope(p, efficiency, omega, p.rated_power, p.rated_speed)
-        upper_1 = (1.0 - s) * upper_1 + s * q_full_1
-        upper = np.where(p_sp != 1.0, np.minimum(upper, np.maximum(upper_1 - (q_full_1 - q_full), q_full)), upper)
-    upper = np.minimum(upper, p.max_generator_torque)
-    return TorqueLimits(np.minimum(lower, upper), upper, s, latch)
+    n = omega.size
+    lower, upper, s = np.empty(n), np.empty(n), np.empty(n)
+    latch = np.empty(n, np.bool_)
+    _limits_kernel(omega.ravel(), arr(pitch), arr(min_pitch), arr(full_load, np.bool_), arr(power_setpoint),
+                   arr(w_ref), _kernel_constants(p, efficiency), lower, upper, s, latch)
+    return TorqueLimits(lower.reshape(shape), upper.reshape(shape), s.reshape(shape), latch.reshape(shape))
 
 
-def _envelope(p: BaselineParams, efficiency: float, omega, power, w_ref):
-    """Partial-load lower and upper limits and the full-load torque Q_full [N m]."""
-    k, r = p.optimal_gain, p.torque_limit_speed_ratio
-    q_full = np.minimum(power / (efficiency * np.maximum(omega, p.min_speed)), p.max_generator_torque)
-    w_open = p.min_speed / r
+def _kernel_constants(p: BaselineParams, efficiency: float) -> np.ndarray:
+    return np.array([p.optimal_gain, p.torque_limit_speed_ratio, p.min_speed, p.rated_speed, p.rated_power,
+                     float(efficiency), p.max_generator_torque, p.full_load_pitch_band, FULL_LOAD_RELEASE_PITCH])
+
+
+@numba.njit(cache=True, nogil=True)
+def ramp(x, a, b):
+    """0 at or below ``a``, 1 at or above ``b``, linear between (the DTUWEC build's switch_spline);
+    scalars (compiled)."""
+    return min(max((x - a) / (b - a), 0.0), 1.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _envelope(w, power, w_ref, k, r, w_min, eta, q_max):
+    """Partial-load lower and upper limits and the full-load torque Q_full [N m] at speed ``w``."""
+    q_full = min(power / (eta * max(w, w_min)), q_max)
+    w_open = w_min / r
     w_close = (2.0 * r - 1.0) * w_ref
-    k_omega2 = k * omega * omega
-    lower = np.minimum(k_omega2 * ramp(omega, p.min_speed, w_open), k * w_close * w_close)
-    x = ramp(omega, w_close, r * w_ref)
-    upper = np.maximum(k_omega2 * (1.0 - x) + q_full * x, k * w_open * w_open)
+    k_w2 = k * w * w
+    lower = min(k_w2 * ramp(w, w_min, w_open), k * w_close * w_close)
+    x = ramp(w, w_close, r * w_ref)
+    upper = max(k_w2 * (1.0 - x) + q_full * x, k * w_open * w_open)
     return lower, upper, q_full
+
+
+@numba.njit(cache=True, nogil=True)
+def _limits_kernel(omega, pitch, min_pitch, latch_in, p_sp, w_ref, c, lower, upper, s_out, latch_out):
+    # compiled: ~60 numpy calls per step on a few dozen cases cost more than the law itself
+    k, r, w_min, w_rated, p_rated, eta, q_max, band, release = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]
+    for i in range(omega.shape[0]):
+        w = omega[i]
+        lo, up, q_full = _envelope(w, p_sp[i] * p_rated, w_ref[i], k, r, w_min, eta, q_max)
+        top = min_pitch[i] + band
+        if pitch[i] >= top:
+            latch = True
+        elif pitch[i] <= min_pitch[i] + release:
+            latch = False
+        else:
+            latch = latch_in[i]
+        s = 1.0 if latch else ramp(pitch[i], min_pitch[i], top)
+        lo = (1.0 - s) * lo + s * q_full
+        up = (1.0 - s) * up + s * q_full
+        if p_sp[i] != 1.0:  # derated: the rated envelope lowered by the constant-power torque removed
+            _, up_1, q_full_1 = _envelope(w, p_rated, w_rated, k, r, w_min, eta, q_max)
+            up_1 = (1.0 - s) * up_1 + s * q_full_1
+            up = min(up, max(up_1 - (q_full_1 - q_full), q_full))
+        up = min(up, q_max)
+        lower[i], upper[i], s_out[i], latch_out[i] = min(lo, up), up, s, latch
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class BaselineController:
@@ -232,7 +267,10 @@ class BaselineController:
         torque0 = signals["generator_torque_reference"]
         self.torque_rate.reset(torque0)
         # the full-load latch as the DTUWEC sets it on its way to the initial pitch
-        self.full_load = pitch >= self._min_pitch(signals["hub_wind_speed"]) + p.full_load_pitch_band
+        self.full_load = np.asarray(pitch >= self._min_pitch(signals["hub_wind_speed"]) + p.full_load_pitch_band)
+        # buffers of the compiled limit law (torque_limits without its per-call conversions)
+        self._consts = _kernel_constants(p, self.efficiency)
+        self._lim = np.empty(n), np.empty(n), np.empty(n), np.empty(n, np.bool_)
         # integrators start where they hold the initial operating point
         self.pitch_int = np.array(pitch, float)
         self.torque_int = np.array(torque0, float)
@@ -257,12 +295,14 @@ class BaselineController:
         rated = p.rated_speed if self.strategy == "torque" else derated_speed(p, p_sp)
 
         # torque: PI on the speed error, clamped by the DTUWEC's limits (anti-windup by clamping)
-        lim = torque_limits(p, self.efficiency, omega, signals["pitch"], min_pitch, self.full_load, p_sp, rated)
-        self.full_load = lim.full_load
+        lower, upper, switch, latch = self._lim
+        _limits_kernel(omega, _f64(signals["pitch"]), min_pitch, self.full_load, _f64(p_sp),
+                       _f64(np.broadcast_to(rated, (n,))), self._consts, lower, upper, switch, latch)
+        self.full_load = latch.copy()
         near_min = omega < 0.5 * (p.min_speed + rated)
         err_q = omega - np.where(near_min, p.min_speed, rated)
-        self.torque_int = np.clip(self.torque_int + p.torque_ki * err_q * dt, lim.lower, lim.upper)
-        torque = self.torque_rate.step(np.clip(self.torque_int + p.torque_kp * err_q, lim.lower, lim.upper))
+        self.torque_int = np.clip(self.torque_int + p.torque_ki * err_q * dt, lower, upper)
+        torque = self.torque_rate.step(np.clip(self.torque_int + p.torque_kp * err_q, lower, upper))
 
         # pitch: gain-scheduled PI on the speed error above the speed reference
         theta = self.pitch_filter.step(signals["pitch"])

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from tlac_core.control.baseline import load_controller, torque_limits
+from tlac_core.control.baseline import BaselineController, load_controller, torque_limits
 from tlac_core.schema import ConfigError
 
 K = 13013100 / 0.94
@@ -109,3 +109,20 @@ def test_bad_limit_constants_are_refused(p):
                          ("torque_limit_speed_ratio", 0.6), ("full_load_pitch_band", 0.005)):
         with pytest.raises(ConfigError, match=field):
             dataclasses.replace(p, **{field: value})
+
+
+def test_speed_strategy_stage_opens_its_limits_around_the_derated_reference(p):
+    """The stage with the speed strategy at P_sp = 0.8 (Omega_ref = 0.93289 rad/s), held at 0.85
+    rad/s (below the reference: the torque PI pushes down onto the lower limit) at minimum pitch:
+    the torque stops at K (0.9 Omega_ref)^2 = 9.756e6 N m; limits around rated speed would stop it
+    at K (0.85)^2 = 10.00e6 N m."""
+    w_ref = W_RATED * 0.8 ** (1 / 3)
+    floor = K * (0.9 * w_ref) ** 2
+    signals = {"rotor_speed": np.array([0.85]), "pitch": np.array([0.0]), "hub_wind_speed": np.array([10.0]),
+               "generator_torque_reference": np.array([floor]), "power_setpoint": np.array([0.8])}
+    stage = BaselineController(p, ETA, "speed")
+    stage.reset(signals, 0.05)
+    for _ in range(3):
+        stage.step(signals)
+    assert signals["generator_torque_reference"][0] == pytest.approx(floor, rel=1e-6)
+    assert floor == pytest.approx(9.756e6, rel=1e-3)

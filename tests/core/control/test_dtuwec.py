@@ -95,7 +95,7 @@ def test_build_switch_spline_is_the_linear_ramp_of_the_baseline(files):
 
     for a, b in ((0.0, 1.0), (0.628, 0.628 / 0.95), (0.9045, 0.95475)):
         xs = a + (b - a) * np.array([-0.5, 0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.5])
-        np.testing.assert_allclose([spline(x, a, b) for x in xs], ramp(xs, a, b), atol=1e-12)
+        np.testing.assert_allclose([spline(x, a, b) for x in xs], [ramp(x, a, b) for x in xs], atol=1e-12)
     assert spline(0.25, 0.0, 1.0) == pytest.approx(0.25)
 
 
