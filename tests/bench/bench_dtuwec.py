@@ -31,6 +31,7 @@ def _signals(rng: np.random.Generator) -> dict:
 
 def _per_case_step(stage, signals, dt=0.05) -> float:
     stage.reset(signals, dt)
+    stage.step(signals)  # outside the timing: a first call loads compiled code (numba, once per process)
     t0 = time.perf_counter()
     for _ in range(N_STEPS):
         stage.step(signals)
