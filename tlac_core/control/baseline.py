@@ -34,9 +34,10 @@ envelope the DTUWEC would have if its rated power and speed, constants 1 and 3, 
 derated point). Below P_sp = 1 the upper
 limit is in addition capped at max(U_1 - D, Q_full), where U_1 is the upper limit at P_sp = 1 and
 rated reference and D = (1 - P_sp) P_rated / (eta max(Omega, Omega_min)) the constant-power torque
-the set-point removes: without it the torque strategy would keep K Omega^2 (up to 9.6 MW at P_sp =
-0.8) between 0.85 and 0.95 rad/s; with it the power never exceeds the set-point by more than the
-DTUWEC's own envelope exceeds rated power near rated speed. At P_sp = 1 the cap is not applied.
+the set-point removes: without it the torque strategy at P_sp = 0.8 would let the torque follow
+K Omega^2 up to 0.9 rad/s (9.6 MW there; 9.1 MW settled at 11 m/s); with it the power never exceeds
+the set-point by more than the DTUWEC's own envelope exceeds rated power near rated speed. At P_sp
+= 1 the cap is not applied.
 """
 
 from __future__ import annotations
@@ -146,6 +147,8 @@ def schedule_for(p: BaselineParams, efficiency: float, power_setpoint: float = 1
 
 
 class TorqueLimits(NamedTuple):
+    """The torque limits of one controller step, per case."""
+
     lower: np.ndarray  #: lower torque limit [N m, low-speed shaft]
     upper: np.ndarray  #: upper torque limit [N m, low-speed shaft]
     switch: np.ndarray  #: partial (0) to full load (1) switch s [-]

@@ -27,7 +27,7 @@ from tlac_core.wind.field import WindField
 pytestmark = pytest.mark.slow
 
 SETUP = default_setup()
-#: 8 m/s: the DTUWEC build holds the rotor near the minimum speed at K (Omega_min / 0.95)^2
+#: 8 m/s lies in the band where the build holds the minimum speed below its K (Omega_min / 0.95)^2 cap
 STEADY = list(np.arange(5.0, 25.0))
 CHANNELS = ("rotor_speed", "pitch", "power_electrical", "generator_torque_reference")
 
