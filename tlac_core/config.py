@@ -37,51 +37,78 @@ MAX_BOX_BYTES = 2 * 1024**3
 class BoxConfig(Params):
     """Geometry and spectral parameters of a Mann turbulence box (x along the mean wind).
 
-    The default geometry covers 700 s at 14 m/s (x = U t) and a 186 m square around the hub,
-    enough for the 178.3 m rotor of the DTU 10 MW with margin.
+    The box is generated on a lateral domain of ``ny_domain`` x ``nz_domain`` points (periodic,
+    an FFT box) and only the centred window of ``ny`` x ``nz`` points is kept: with the default
+    384 m domain and 192 m window no two points of the 178.3 m rotor of the DTU 10 MW see each
+    other through a periodic image closer than 206 m. Odd ``ny``/``nz`` put the hub on a node.
+    ``dx`` omitted: each case gets dx = U T / nx (U its wind speed, T its duration), so the box
+    just covers the case and the time step of the box, T / nx, is the same at every wind speed.
     """
 
-    nx: int = param(8192, help="points along the wind (x)", lo=16, hi=2**17)
-    ny: int = param(32, help="points across the wind (y, positive left seen from upwind)", lo=4, hi=512)
-    nz: int = param(32, help="points in the vertical (z, up)", lo=4, hi=512)
-    dx: float = param(1.2, unit="m", help="spacing along x", lo=0.05, hi=50.0)
+    nx: int = param(4096, help="points along the wind (x)", lo=16, hi=2**17)
+    ny: int = param(33, help="points kept across the wind (y, positive left seen from upwind)", lo=4, hi=512)
+    nz: int = param(33, help="points kept in the vertical (z, up)", lo=4, hi=512)
+    ny_domain: int = param(64, help="points across the wind of the generation domain (>= ny)", lo=4, hi=1024)
+    nz_domain: int = param(64, help="points in the vertical of the generation domain (>= nz)", lo=4, hi=1024)
+    dx: float | None = param(
+        None, unit="m", help="spacing along x; omitted: U T / nx for each case", lo=0.05, hi=50.0
+    )
     dy: float = param(6.0, unit="m", help="spacing along y", lo=0.5, hi=50.0)
     dz: float = param(6.0, unit="m", help="spacing along z", lo=0.5, hi=50.0)
     gamma: float = param(3.9, help="Mann shear-distortion parameter Gamma (IEC: 3.9)", lo=0.0, hi=6.0)
     length_scale: float | None = param(
         None, unit="m", help="Mann length scale L; omitted: 0.8 Lambda_1 of the hub height", lo=1.0, hi=500.0
     )
+    high_frequency_compensation: bool = param(
+        True, help="restore the u, v, w variance the lateral grid cannot hold (Mann 1998 app. A)"
+    )
 
     def _check(self) -> None:
-        for name in ("nx", "ny", "nz"):
+        for name in ("nx", "ny_domain", "nz_domain"):
             if getattr(self, name) % 2:
                 raise ConfigError(name, getattr(self, name), "an even number of points")
-        nbytes = 3 * 4 * self.nx * self.ny * self.nz
+        for name, dom in (("ny", "ny_domain"), ("nz", "nz_domain")):
+            if getattr(self, name) > getattr(self, dom):
+                raise ConfigError(name, getattr(self, name), f"<= {dom} ({getattr(self, dom)})")
+        nbytes = 3 * 4 * self.nx * self.ny_domain * self.nz_domain
         if nbytes > MAX_BOX_BYTES:
             raise ConfigError(
-                "nx", self.nx, f"nx*ny*nz <= {MAX_BOX_BYTES // 12} points (box would hold {nbytes / 1e9:.1f} GB)"
+                "nx", self.nx,
+                f"nx*ny_domain*nz_domain <= {MAX_BOX_BYTES // 12} points (box would hold {nbytes / 1e9:.1f} GB)",
             )
 
     @property
     def length_x(self) -> float:
-        """Box length along x [m] (periodic)."""
+        """Box length along x [m] (periodic); needs an explicit dx (see :meth:`for_case`)."""
+        if self.dx is None:
+            raise ConfigError("dx", None, "a spacing: resolve the box for a case first (BoxConfig.for_case)")
         return self.nx * self.dx
 
     @property
     def width_y(self) -> float:
-        """Span of the grid nodes in y [m]."""
+        """Span of the kept grid nodes in y [m]."""
         return (self.ny - 1) * self.dy
 
     @property
     def height_z(self) -> float:
-        """Span of the grid nodes in z [m]."""
+        """Span of the kept grid nodes in z [m]."""
         return (self.nz - 1) * self.dz
+
+    def spacing_x(self, wind_speed: float, duration: float) -> float:
+        """dx [m] of a case at ``wind_speed`` [m/s] lasting ``duration`` [s]: the explicit dx, else
+        U T / nx."""
+        return self.dx if self.dx is not None else wind_speed * duration / self.nx
+
+    def for_case(self, wind_speed: float, duration: float) -> BoxConfig:
+        """This box with dx resolved for a case (see :meth:`spacing_x`)."""
+        return self if self.dx is not None else self.replace(dx=self.spacing_x(wind_speed, duration))
 
     def check_covers(self, wind_speed: float, duration: float, rotor_diameter: float) -> None:
         """Raise :class:`ConfigError` unless the box covers ``duration`` [s] at ``wind_speed`` [m/s]
-        (Taylor, x = U t) and a rotor of ``rotor_diameter`` [m] in y and z."""
+        (Taylor, x = U t), a rotor of ``rotor_diameter`` [m] in y and z, and no two points of the
+        rotor see each other through a periodic image of the generation domain."""
         need = wind_speed * duration
-        if need > self.length_x + 1e-9:
+        if self.dx is not None and need > self.length_x + 1e-9:
             raise ConfigError(
                 "duration",
                 duration,
@@ -91,12 +118,18 @@ class BoxConfig(Params):
         for name, span in (("ny", self.width_y), ("nz", self.height_z)):
             if span < rotor_diameter:
                 raise ConfigError(name, getattr(self, name), f"a grid spanning >= {rotor_diameter:.1f} m")
+        for name, n, d in (("ny_domain", self.ny_domain, self.dy), ("nz_domain", self.nz_domain, self.dz)):
+            if n * d < 2.0 * rotor_diameter:
+                raise ConfigError(name, n, f"a domain of >= {2.0 * rotor_diameter:.1f} m (twice the rotor) "
+                                  f"at {d:g} m spacing: >= {math.ceil(2.0 * rotor_diameter / d)} points")
 
     @classmethod
     def covering(cls, max_wind_speed: float, duration: float, **overrides) -> BoxConfig:
-        """The default cross-section with the shortest power-of-two nx covering
-        ``duration`` [s] at ``max_wind_speed`` [m/s]."""
-        dx = overrides.pop("dx", cls.dx)
+        """With an explicit ``dx`` override: the shortest power-of-two nx covering ``duration`` [s]
+        at ``max_wind_speed`` [m/s]; without one the default box, whose dx follows each case."""
+        dx = overrides.pop("dx", None)
+        if dx is None:
+            return cls(**overrides)
         nx = 2 ** max(4, math.ceil(math.log2(max_wind_speed * duration / dx - 1e-9)))
         return cls(nx=nx, dx=dx, **overrides)
 
@@ -107,7 +140,7 @@ class Case(Params):
 
     model: str = param("NTM", help="IEC turbulence model (NTM: DLC 1.2, ETM: DLC 1.3)", choices=TURBULENCE_MODELS)
     wind_speed: float = param(12.0, unit="m/s", help="10-min mean wind speed at hub height", lo=3.0, hi=25.0)
-    seed: int = param(1, help="turbulence seed (one box per seed serves all speeds)", lo=0, hi=2**31 - 1)
+    seed: int = param(1, help="turbulence seed number (with the rest of the case it seeds the box)", lo=0, hi=2**31 - 1)
     direction: float = param(
         0.0,
         unit="rad",

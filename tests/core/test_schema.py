@@ -54,7 +54,9 @@ def test_constructor_validates_too():
 
 
 def test_box_cover_rule_and_power_of_two_helper():
-    box = BoxConfig.covering(14.0, 700.0)
+    assert BoxConfig.covering(14.0, 700.0) == BoxConfig()  # dx follows each case: dx = U T / nx
+    assert BoxConfig().for_case(14.0, 700.0).length_x == pytest.approx(9800.0)
+    box = BoxConfig.covering(14.0, 700.0, dx=1.2)
     assert box.nx == 8192 and box.length_x == pytest.approx(9830.4)
     box.check_covers(14.0, 700.0, 178.3)
     with pytest.raises(ConfigError) as err:
@@ -62,8 +64,10 @@ def test_box_cover_rule_and_power_of_two_helper():
     assert err.value.field == "duration" and "box.nx" in str(err.value)
     with pytest.raises(ConfigError, match="ny"):
         BoxConfig(ny=16).check_covers(10.0, 100.0, 178.3)
+    with pytest.raises(ConfigError, match="ny_domain"):  # a periodic image closer than the rotor
+        BoxConfig(ny_domain=48).check_covers(10.0, 100.0, 178.3)
     with pytest.raises(ConfigError, match="GB"):
-        BoxConfig(nx=2**17, ny=512, nz=512)
+        BoxConfig(nx=2**17, ny=512, nz=512, ny_domain=512, nz_domain=512)
 
 
 def test_canonical_json_is_order_independent_and_si():

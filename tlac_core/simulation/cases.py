@@ -2,7 +2,8 @@
 
 The reference set (DESIGN.md section 5): NTM and ETM, class A, 10/12/14 m/s, seeds 1-6 with the
 wind directions -8, 0, +8 deg two seeds each, 700 s with the first 100 s discarded: 36 cases.
-The same seed numbers serve every wind speed and both models (one turbulence box per seed).
+Every case gets its own turbulence field, seeded from the whole case (model, classes, wind
+speed, seed number, direction: tlac_core.wind.boxes.case_seed), as in IEC DLC practice.
 """
 
 from __future__ import annotations

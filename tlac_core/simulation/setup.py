@@ -31,7 +31,7 @@ from tlac_core.turbine.model import TurbineModel
 __all__ = ["MODEL_VERSION", "Setup", "default_setup"]
 
 #: Bump when a change to the physics or the controllers changes results of unchanged inputs.
-MODEL_VERSION = 3
+MODEL_VERSION = 4
 
 
 @dataclass(frozen=True)

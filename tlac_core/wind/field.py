@@ -20,7 +20,8 @@ import numpy as np
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
-from tlac_core.wind.boxes import iter_unit_boxes
+from tlac_core.wind.boxes import box_path, case_boxes, load_cached
+from tlac_core.wind.boxes import case_seed as _case_seed
 
 __all__ = ["WindField"]
 
@@ -44,23 +45,45 @@ def _per_case(name: str, value, n: int, *, lo: float | None = None, lo_open: boo
     return a
 
 
+class _CachedBoxes:
+    """The unit boxes of a batch as a sequence that maps each cache file only while it is read
+    (so copying them into the node layout never holds more than one memory map)."""
+
+    def __init__(self, sources: list):
+        self._sources = sources  # per case: (resolved box, seed words, hub height, cache dir) or an array
+
+    def __len__(self) -> int:
+        return len(self._sources)
+
+    def __getitem__(self, i: int) -> np.ndarray:
+        src = self._sources[i]
+        if isinstance(src, np.ndarray):
+            return src
+        box, seed, hub_height, cache_dir = src
+        arr = load_cached(box_path(box, seed, hub_height, cache_dir), box)
+        if arr is None:
+            raise OSError(f"the cached box of case {i} disappeared from {cache_dir}")
+        return arr
+
+
 class WindField:
-    """Inflow sampler for ``n`` cases sharing one box geometry.
+    """Inflow sampler for ``n`` cases sharing one box shape (nx, ny, nz, dy, dz).
 
     ``boxes``: the unit boxes, float32 (n_boxes, 3, nx, ny, nz) or a sequence of (3, nx, ny, nz)
     arrays (e.g. memory maps); ``box``: their BoxConfig; per case (shape (n,)): ``box_index``
     into ``boxes``, mean hub ``wind_speed`` U [m/s], turbulence scale ``sigma_u`` [m/s] (the unit
     box is multiplied by it), ``direction`` theta [rad]; ``hub_height`` [m] above ground and the
-    power-law ``shear_exponent`` [-] of the mean profile.
+    power-law ``shear_exponent`` [-] of the mean profile; ``dx`` the x spacing of each case's box
+    [m] (shape (n,); default ``box.dx`` for all).
 
-    The boxes are copied once into an internal node-major layout, 4 float32 per node (u, v, w and
-    padding; 1/3 more memory than the boxes), so that a corner's components share a cache line;
+    The boxes are copied once into an internal node-major layout, 3 float32 per node (u, v, w),
+    so that a corner's components share a cache line;
     :meth:`sample` is a compiled loop over the points (numba: the numpy version spent ~0.1 ms per
     call of the simulation hot loop in small-array overhead).
     """
 
     def __init__(self, boxes, box: BoxConfig, box_index, wind_speed, sigma_u, direction,
-                 hub_height: float, shear_exponent: float = 0.2):
+                 hub_height: float, shear_exponent: float = 0.2, dx=None):
         self.box = box
         bi = np.asarray(box_index)
         n = bi.shape[0] if bi.ndim == 1 else -1
@@ -73,6 +96,11 @@ class WindField:
         if not (math.isfinite(shear_exponent) and 0.0 <= shear_exponent <= 1.0):
             raise ConfigError("shear_exponent", shear_exponent, "a number >= 0 and <= 1")
         self.shear_exponent = float(shear_exponent)
+        if dx is None:
+            if box.dx is None:
+                raise ConfigError("dx", None, "per-case spacings, or a box with an explicit dx")
+            dx = np.full(n, box.dx)
+        self.dx = _per_case("dx", dx, n, lo=0.0, lo_open=True)
         nb = len(boxes)
         if bi.min() < 0 or bi.max() >= nb:
             raise ConfigError("box_index", box_index, f"integers >= 0 and < {nb} (the number of boxes)")
@@ -81,7 +109,7 @@ class WindField:
         nx, ny, nz = box.nx, box.ny, box.nz
         # node-major copy with one extra x-plane (a copy of plane 0): the x+1 corner of any plane
         # is then a constant offset, and the periodic wrap needs only ix mod nx
-        self._nodes = np.zeros((nb, nx + 1, ny, nz, 4), dtype=np.float32)
+        self._nodes = np.zeros((nb, nx + 1, ny, nz, 3), dtype=np.float32)
         for b in range(nb):
             self._set_box(b, boxes[b])
         self._precompute()
@@ -102,20 +130,26 @@ class WindField:
     @classmethod
     def for_cases(cls, cases: Sequence[Case], box: BoxConfig, site: SiteConfig, hub_height: float,
                   cache_dir: Path, rotor_diameter: float) -> WindField:
-        """The field of ``cases``: sigma_1 per case from IEC 61400-1, one unit box per distinct
-        seed (from the cache in ``cache_dir`` or generated with one shared tensor). Raises
-        :class:`ConfigError` when the box does not cover the longest case at the highest speed
-        or a rotor of ``rotor_diameter`` [m]."""
+        """The field of ``cases``: sigma_1 per case from IEC 61400-1 and one unit box per case,
+        its own field (seed rule :func:`~tlac_core.wind.boxes.case_seed`) with dx resolved for
+        the case (from the cache in ``cache_dir`` or generated, one tensor per geometry). Raises
+        :class:`ConfigError` when a box does not cover its case or a rotor of ``rotor_diameter`` [m]."""
         cases = list(cases)
         if not cases or not all(isinstance(c, Case) for c in cases):
             raise ConfigError("cases", cases, "a non-empty sequence of Case")
-        box.check_covers(max(c.wind_speed for c in cases), max(c.duration for c in cases), rotor_diameter)
-        seeds = sorted({c.seed for c in cases})
-        where = {s: i for i, s in enumerate(seeds)}
-        units = [arr for _, arr in iter_unit_boxes(box, seeds, hub_height, cache_dir)]  # memory maps
-        return cls(units, box, np.array([where[c.seed] for c in cases]), [c.wind_speed for c in cases],
+        for c in cases:
+            box.for_case(c.wind_speed, c.duration).check_covers(c.wind_speed, c.duration, rotor_diameter)
+        sources: list = [None] * len(cases)
+        dx = np.empty(len(cases))
+        for i, resolved, arr in case_boxes(cases, box, hub_height, cache_dir):
+            dx[i] = resolved.dx
+            # a memory map is re-opened when copied; a box that could not be cached stays in memory
+            sources[i] = arr if not isinstance(arr, np.memmap) else (resolved, _case_seed(cases[i]), hub_height,
+                                                                      cache_dir)
+            del arr
+        return cls(_CachedBoxes(sources), box, np.arange(len(cases)), [c.wind_speed for c in cases],
                    [iec.case_sigma(c) for c in cases], [c.direction for c in cases], hub_height,
-                   site.shear_exponent)
+                   site.shear_exponent, dx=dx)
 
     # -- geometry ---------------------------------------------------------------------------
 
@@ -167,7 +201,7 @@ class WindField:
         out = np.empty((3, n, x.shape[1]))
         b = self.box
         _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
-                       self._sin, b.dx, b.dy, b.dz, self._inv_zh, self.shear_exponent, out)
+                       self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.shear_exponent, out)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
@@ -175,8 +209,9 @@ class WindField:
 def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, alpha, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
 
-    ``nodes`` (n_boxes, nx + 1, ny, nz, 4) float32 holds u, v, w of each node with plane nx a
-    copy of plane 0, so the periodic wrap needs only the lower corner modulo nx."""
+    ``nodes`` (n_boxes, nx + 1, ny, nz, 3) float32 holds u, v, w of each node with plane nx a
+    copy of plane 0, so the periodic wrap needs only the lower corner modulo nx; ``dx`` (n,) is
+    the x spacing of each case's box [m]."""
     nx = nodes.shape[1] - 1
     ny, nz = nodes.shape[2], nodes.shape[3]
     y_hi = (ny - 1) * (1.0 - 1e-12)
@@ -184,11 +219,12 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
     for c in range(x.shape[0]):
         bi = box_index[c]
         ct, st = cos_t[c], sin_t[c]
-        shift = speed[c] * t[c] / dx
+        dxc = dx[c]
+        shift = speed[c] * t[c] / dxc
         for p in range(x.shape[1]):
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
-            fx = shift - (xr * ct + yr * st) / dx
+            fx = shift - (xr * ct + yr * st) / dxc
             fy = min(max((yr * ct - xr * st) / dy + 0.5 * (ny - 1), 0.0), y_hi)
             fz = min(max(zr / dz + 0.5 * (nz - 1), 0.0), z_hi)
             gx = math.floor(fx)

@@ -2,20 +2,31 @@
 
 Written from the published equations: J. Mann, "The spatial structure of neutral atmospheric
 surface-layer turbulence", J. Fluid Mech. 273 (1994), and "Wind field simulation", Prob. Eng.
-Mech. 13 (1998) (low-wavenumber correction, eq. 47). Strength alpha*eps^(2/3) = 1 m^(4/3)/s^2
-throughout; boxes are rescaled to unit sigma_u anyway (see :meth:`MannTensor.generate`).
+Mech. 13 (1998) (low-wavenumber correction, eq. 47; high-frequency compensation, appendix A).
+Strength alpha*eps^(2/3) = 1 m^(4/3)/s^2 throughout; boxes are rescaled to unit sigma_u anyway
+(see :meth:`MannTensor.generate`).
 
-Box layout: float32 array (3, nx, ny, nz) of (u, v, w) [m/s] on the grid x_i = i dx (periodic in
-all three axes as an FFT box), components along the box axes: x along the mean wind, y to the
-left seen from upwind, z up. No high-frequency compensation: the lateral grid removes the
-u-variance above about U/(2 dy) (notes/turbulence.md 3.4b), acceptable for controller studies.
+Generation domain: nx x ny_domain x nz_domain points, periodic in all three axes (an FFT box);
+the box returned is the window of its first ny x nz lateral points, so two points of the window
+see each other through a periodic image no closer than ny_domain dy - (ny - 1) dy (192 m for the
+default 64-point, 6 m domain and 33-point window), i.e. the window is not periodic in y and z.
+
+Box layout: float32 array (3, nx, ny, nz) of (u, v, w) [m/s] on the grid x_i = i dx (periodic
+along x), components along the box axes: x along the mean wind, y to the left seen from upwind,
+z up. High-frequency compensation (on by default): per k1, each component's row of the amplitude
+tensor is scaled so that the grid holds the whole one-point variance F_ii(k1) of the model (the
+part above the lateral Nyquist wavenumbers pi/dy, pi/dz is folded onto the grid, as in Mann 1998
+eq. A.6 summed over all aliases); without it the 6 m grid loses most u-variance above ~U/(2 dy).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
+import numba
 import numpy as np
 import scipy.fft
 from scipy.special import hyp2f1
@@ -36,10 +47,11 @@ __all__ = [
 ]
 
 #: Bump when the numbers a seed produces change (part of the box cache key).
-GENERATOR_VERSION = "tlac-mann-1"
+GENERATOR_VERSION = "tlac-mann-2"
 
-_K1_CHUNK = 256  # k1 planes per chunk: bounds the float64 temporaries to tens of MB
+_K1_CHUNK = 32  # k1 planes per chunk: bounds the float64 temporaries to ~100 MB at 64 x 64
 _FFT_WORKERS = 2
+_NOISE_THREADS = 2  # noise chunks have their own streams: the numbers do not depend on threading
 
 
 def von_karman_energy(k, length_scale: float):
@@ -168,45 +180,116 @@ def _low_k_amplitudes(k1, k2, k3, dks, length_scale, gamma) -> np.ndarray:
     return out
 
 
+def _axis_nodes(k_nyq: float, k_max: float) -> tuple[np.ndarray, int]:
+    """Symmetric quadrature nodes for one lateral axis, geometric from 1e-5 rad/m, with +-k_nyq
+    among them; returns the nodes and the index range (lo, hi) of |k| <= k_nyq as lo."""
+    inner = np.geomspace(1e-5, k_nyq, 64)
+    outer = np.geomspace(k_nyq, max(k_max, 40.0 * k_nyq), 48)[1:]
+    pos = np.concatenate([inner, outer])
+    return np.concatenate([-pos[::-1], [0.0], pos]), len(outer)
+
+
+@lru_cache(maxsize=8)
+def variance_ratio_table(length_scale: float, gamma: float, dy: float, dz: float) -> tuple[np.ndarray, np.ndarray]:
+    """High-frequency compensation factors: for k1 [rad/m] on a table (m,), the ratio (m, 3) of
+    the model's one-point spectrum F_ii(k1) = int int Phi_ii dk2 dk3 over all (k2, k3) to the same
+    integral inside the lateral Nyquist square |k2| < pi/dy, |k3| < pi/dz [-] (trapezoidal rule
+    on geometric nodes; the lattice of the box holds the inside part)."""
+    k1_tab = np.concatenate([[0.0], np.geomspace(1e-4, 100.0, 60)])
+    k2, c2 = _axis_nodes(math.pi / dy, 2000.0 * math.pi / dy)
+    k3, c3 = _axis_nodes(math.pi / dz, 2000.0 * math.pi / dz)
+    in2, in3 = slice(c2, len(k2) - c2), slice(c3, len(k3) - c3)
+    ratio = np.ones((len(k1_tab), 3))
+    kk2, kk3 = np.meshgrid(k2, k3, indexing="ij")
+    for i, k1 in enumerate(k1_tab):
+        c = sheared_amplitude(np.full(kk2.shape, k1), kk2, kk3, length_scale, gamma)
+        diag = np.einsum("...ij,...ij->...i", c, c)  # Phi_ii = sum_j C_ij^2
+        total = np.trapezoid(np.trapezoid(diag, k3, axis=1), k2, axis=0)
+        inside = np.trapezoid(np.trapezoid(diag[in2, in3], k3[in3], axis=1), k2[in2], axis=0)
+        ratio[i] = np.where(inside > 0.0, total / np.where(inside > 0.0, inside, 1.0), 1.0)
+    return k1_tab, ratio
+
+
+def variance_ratio(k1, length_scale: float, gamma: float, dy: float, dz: float) -> np.ndarray:
+    """:func:`variance_ratio_table` interpolated to ``k1`` >= 0 [rad/m]: shape (len(k1), 3)."""
+    tab, ratio = variance_ratio_table(float(length_scale), float(gamma), float(dy), float(dz))
+    k1 = np.abs(np.asarray(k1, dtype=float))
+    x, xt = np.log(np.maximum(k1, 1e-4)), np.log(tab[1:])
+    return np.stack([np.interp(x, xt, ratio[1:, i]) for i in range(3)], axis=-1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _mix(amp, noise, out):
+    """out[i, a, j, l] = sum_m amp[a, i, m, j, l] noise[a, m, j, l] (one k1 chunk, no temporaries)."""
+    for a in range(amp.shape[0]):
+        for j in range(amp.shape[3]):
+            for m in range(amp.shape[4]):
+                n0 = noise[a, 0, j, m]
+                n1 = noise[a, 1, j, m]
+                n2 = noise[a, 2, j, m]
+                for i in range(3):
+                    out[i, a, j, m] = amp[a, i, 0, j, m] * n0 + amp[a, i, 1, j, m] * n1 + amp[a, i, 2, j, m] * n2
+
+
+def _seed_sequence(seed) -> np.random.SeedSequence:
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    if isinstance(seed, np.random.Generator):  # draws the entropy from it (advances it)
+        return np.random.SeedSequence(seed.integers(0, 2**32, size=4, dtype=np.uint64).tolist())
+    if isinstance(seed, (list, tuple)):
+        if not seed:
+            raise ConfigError("seed", seed, "a non-empty sequence of integers >= 0 and < 2**32")
+        return np.random.SeedSequence([_check_seed(s) for s in seed])
+    return np.random.SeedSequence(_check_seed(seed))
+
+
 class MannTensor:
     """The amplitude tensor of one box geometry, computed once and reused for every seed.
 
-    ``box`` gives the grid and Gamma; ``length_scale`` L [m] (see :func:`length_scale_for`).
+    ``box`` gives the grid (with dx resolved: :meth:`BoxConfig.for_case`), Gamma and whether to
+    compensate high frequencies; ``length_scale`` L [m] (see :func:`length_scale_for`).
     ``low_k_correction`` (default on; switching it off is for demonstration only: sigma_w/sigma_u
     then comes out near 1.1 instead of 0.5) applies Mann 1998 eq. 47 for |k1| < 3/L,
-    |k2| < 4 pi/L_y, |k3| < 4 pi/L_z. Memory: 9 float32 per half-spectrum point
-    (160 MB for the 8192 x 32 x 32 reference box).
+    |k2| < 4 pi/L_y, |k3| < 4 pi/L_z (L_y, L_z of the generation domain). The half spectrum is
+    kept along k1 (k1 >= 0), so the lateral transforms run first and only the kept window goes
+    through the long x transform. Memory: 9 float32 per half-spectrum point (302 MB for the
+    4096 x 64 x 64 reference domain).
     """
 
     def __init__(self, box: BoxConfig, length_scale: float, *, low_k_correction: bool = True):
+        if box.dx is None:
+            raise ConfigError("dx", None, "a resolved spacing (BoxConfig.for_case(wind_speed, duration))")
         self.box, self.length_scale, self.gamma = box, float(length_scale), box.gamma
         self.low_k_correction = low_k_correction
-        nx, ny, nz = box.nx, box.ny, box.nz
-        lx, ly, lz = nx * box.dx, ny * box.dy, nz * box.dz
-        k1 = 2.0 * math.pi * np.fft.fftfreq(nx, box.dx)
-        k2 = 2.0 * math.pi * np.fft.fftfreq(ny, box.dy)
-        k3 = 2.0 * math.pi * np.fft.rfftfreq(nz, box.dz)
+        nx, n2, n3 = box.nx, box.ny_domain, box.nz_domain
+        lx, ly, lz = nx * box.dx, n2 * box.dy, n3 * box.dz
+        k1 = 2.0 * math.pi * np.fft.rfftfreq(nx, box.dx)
+        k2 = 2.0 * math.pi * np.fft.fftfreq(n2, box.dy)
+        k3 = 2.0 * math.pi * np.fft.fftfreq(n3, box.dz)
         dks = (2 * math.pi / lx, 2 * math.pi / ly, 2 * math.pi / lz)
         # Amplitude of one lattice coefficient: sqrt(dk) for E|n|^2 = 1. The noise has E|n|^2 = 2
-        # (unit real and imaginary parts); on the k3 = 0 and Nyquist planes irfftn keeps only
-        # the Hermitian part (half the power), so those planes get sqrt(2) back.
-        plane = np.full(len(k3), math.sqrt(dks[0] * dks[1] * dks[2] / 2.0))
+        # (unit real and imaginary parts); on the k1 = 0 and Nyquist planes the x transform keeps
+        # only the real part (half the power), so those planes get sqrt(2) back.
+        plane = np.full(len(k1), math.sqrt(dks[0] * dks[1] * dks[2] / 2.0))
         plane[0] *= math.sqrt(2.0)
-        if nz % 2 == 0:
-            plane[-1] *= math.sqrt(2.0)
-        nzh = len(k3)
-        self._amp = np.empty((nx, 3, 3, ny, nzh), dtype=np.float32)
-        for c0 in range(0, nx, _K1_CHUNK):
+        plane[-1] *= math.sqrt(2.0)  # nx is even
+        if box.high_frequency_compensation:
+            plane = plane[:, None] * np.sqrt(variance_ratio(k1, self.length_scale, self.gamma, box.dy, box.dz))
+        else:
+            plane = np.repeat(plane[:, None], 3, axis=1)
+        self._amp = np.empty((len(k1), 3, 3, n2, n3), dtype=np.float32)
+        for c0 in range(0, len(k1), _K1_CHUNK):
             kk1, kk2, kk3 = np.meshgrid(k1[c0:c0 + _K1_CHUNK], k2, k3, indexing="ij")
-            c = sheared_amplitude(kk1, kk2, kk3, self.length_scale, self.gamma) * plane[:, None, None]
+            c = sheared_amplitude(kk1, kk2, kk3, self.length_scale, self.gamma)
+            c *= plane[c0:c0 + _K1_CHUNK, None, None, :, None]  # row i scaled by its own factor
             self._amp[c0:c0 + _K1_CHUNK] = np.moveaxis(c, (3, 4), (1, 2))
         if low_k_correction:
-            i1 = np.flatnonzero(np.abs(k1) < 3.0 / self.length_scale)
+            i1 = np.flatnonzero(k1 < 3.0 / self.length_scale)
             i2 = np.flatnonzero(np.abs(k2) < 2.0 * dks[1] - 1e-12)
             i3 = np.flatnonzero(np.abs(k3) < 2.0 * dks[2] - 1e-12)
             g1, g2, g3 = (a.ravel() for a in np.meshgrid(i1, i2, i3, indexing="ij"))
             corr = _low_k_amplitudes(k1[g1], k2[g2], k3[g3], dks, self.length_scale, self.gamma)
-            self._amp[g1, :, :, g2, g3] = corr * plane[g3][:, None, None]
+            self._amp[g1, :, :, g2, g3] = corr * plane[g1][:, :, None]
         # the k = 0 mode would be a random box-mean offset; the mean wind is added analytically
         self._amp[0, :, :, 0, 0] = 0.0
 
@@ -215,30 +298,39 @@ class MannTensor:
         """Memory held by the tensor [bytes]."""
         return self._amp.nbytes
 
-    def generate_raw(self, seed: int | np.random.Generator) -> np.ndarray:
-        """A box for alpha*eps^(2/3) = 1 m^(4/3)/s^2 (no rescaling): float32 (3, nx, ny, nz) [m/s].
+    def generate_raw(self, seed: int | Sequence[int] | np.random.SeedSequence | np.random.Generator) -> np.ndarray:
+        """A box for alpha*eps^(2/3) = 1 m^(4/3)/s^2 (no rescaling): float32 (3, nx, ny, nz) [m/s],
+        the window of the first ny x nz lateral points of the generation domain.
 
-        The noise is drawn in k1 order, so the numbers depend only on the seed, not on chunking."""
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(_check_seed(seed))
-        nx, ny, nz = self.box.nx, self.box.ny, self.box.nz
-        nzh = self._amp.shape[-1]
-        spec = np.empty((3, nx, ny, nzh), dtype=np.complex64)
-        tmp = np.empty((_K1_CHUNK, ny, nzh), dtype=np.complex64)
-        for c0 in range(0, nx, _K1_CHUNK):
-            c1 = min(c0 + _K1_CHUNK, nx)
-            noise = rng.standard_normal((c1 - c0, 3, ny, nzh, 2), dtype=np.float32).view(np.complex64)[..., 0]
-            amp, t = self._amp[c0:c1], tmp[: c1 - c0]
-            for i in range(3):
-                out = spec[i, c0:c1]
-                np.multiply(amp[:, i, 0], noise[:, 0], out=out)
-                for j in (1, 2):
-                    np.multiply(amp[:, i, j], noise[:, j], out=t)
-                    out += t
-        return scipy.fft.irfftn(
-            spec, s=(nx, ny, nz), axes=(1, 2, 3), norm="forward", workers=_FFT_WORKERS, overwrite_x=True
-        )
+        ``seed``: an integer, a sequence of integers (entropy words of a SeedSequence), a
+        SeedSequence, or a Generator (four entropy words are drawn from it). The noise of each
+        chunk of k1 planes comes from its own spawned stream, so the numbers depend only on the
+        seed and the geometry, not on the threads."""
+        children = _seed_sequence(seed).spawn((self._amp.shape[0] + _K1_CHUNK - 1) // _K1_CHUNK)
+        box = self.box
+        n2, n3 = box.ny_domain, box.nz_domain
+        nxh = self._amp.shape[0]
+        spec = np.empty((3, nxh, n2, n3), dtype=np.complex64)
 
-    def generate(self, seed: int | np.random.Generator) -> np.ndarray:
+        def fill(ci: int) -> None:
+            c0, c1 = ci * _K1_CHUNK, min((ci + 1) * _K1_CHUNK, nxh)
+            rng = np.random.Generator(np.random.PCG64(children[ci]))
+            noise = rng.standard_normal((c1 - c0, 3, n2, n3, 2), dtype=np.float32).view(np.complex64)[..., 0]
+            _mix(self._amp[c0:c1], noise, spec[:, c0:c1])
+
+        with ThreadPoolExecutor(_NOISE_THREADS) as pool:
+            list(pool.map(fill, range(len(children))))
+        out = np.empty((3, box.nx, box.ny, box.nz), dtype=np.float32)
+        for i in range(3):
+            # lateral transforms, each followed by the crop to the window (z first: fewer y rows)
+            lat = scipy.fft.ifft(spec[i], axis=2, norm="forward", workers=_FFT_WORKERS, overwrite_x=True)
+            lat = scipy.fft.ifft(lat[:, :, : box.nz], axis=1, norm="forward", workers=_FFT_WORKERS)
+            window = np.ascontiguousarray(lat[:, : box.ny])
+            del lat
+            out[i] = scipy.fft.irfft(window, n=box.nx, axis=0, norm="forward", workers=_FFT_WORKERS)
+        return out
+
+    def generate(self, seed: int | Sequence[int] | np.random.SeedSequence | np.random.Generator) -> np.ndarray:
         """A unit box: float32 (3, nx, ny, nz), rescaled so that its realised sigma_u over the
         whole box is exactly 1 [-]. v and w are scaled by the same factor, which keeps the Mann
         ratios sigma_v/sigma_u ~ 0.7 and sigma_w/sigma_u ~ 0.5 of the realisation.
@@ -262,7 +354,7 @@ def component_std(a: np.ndarray) -> float:
 
 def _check_seed(seed) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**32:
-        raise ConfigError("seed", seed, "an integer >= 0 and < 2**32, or a numpy Generator")
+        raise ConfigError("seed", seed, "an integer >= 0 and < 2**32")
     return int(seed)
 
 

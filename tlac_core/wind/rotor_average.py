@@ -155,7 +155,7 @@ def rotor_average(field: WindField, times, radius: float) -> LinearShear:
         raise ValueError("times must be 1-d")
     fits, mean_fit = _plane_fits(field, float(radius))
     nx = field.box.nx
-    fx = field.wind_speed[:, None] * t[None, :] / field.box.dx  # box x at the hub plane, grid units
+    fx = field.wind_speed[:, None] * t[None, :] / field.dx[:, None]  # box x at the hub plane, grid units
     i0 = np.floor(fx)
     a = (fx - i0)[..., None]
     i0 = i0.astype(np.intp) % nx

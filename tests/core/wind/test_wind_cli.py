@@ -26,9 +26,18 @@ ROOT = Path(__file__).resolve().parents[3]
         (["--seed", "-2"], "--seed: got -2"),
         (["--direction", "45"], "--direction: got 45.0; allowed: a number >= -30 deg and <= 30 deg"),
         (["--turbine-class", "IV"], "--turbine-class: got 'IV'; allowed: one of 'I', 'II', 'III'"),
-        (["--wind-speed", "16"], "--duration: got 700.0; allowed: <= 614.4 s at 16 m/s"),
-        (["--nx", "2048"], "--duration: got 700.0"),
+        (["--nx", "2047"], "--nx: got 2047; allowed: an even number of points"),
         (["--nx", "1000.5"], "--nx"),
+        (["--probe", "0,0"], "--probe: got '0,0'; allowed: together with --csv FILE"),
+        (["--csv", "out.csv"], "--csv: got 'out.csv'; allowed: together with at least one --probe Y,Z"),
+        (["--probe", "3", "--csv", "p.csv"], "--probe: got '3'; allowed: Y,Z: two finite numbers"),
+        (["--probe", "1,2,3", "--csv", "p.csv"], "--probe: got '1,2,3'"),
+        (["--probe", "a,b", "--csv", "p.csv"], "--probe: got 'a,b'"),
+        (["--probe", "0,nan", "--csv", "p.csv"], "--probe: got '0,nan'"),
+        (["--probe", "0,0", "--probe", "0,97", "--csv", "p.csv"],
+         "--probe: got '0,97'; allowed: a point inside the box: |Y| <= 96 m and |Z| <= 96 m"),
+        (["--probe=-96.5,0", "--csv", "p.csv"], "--probe: got '-96.5,0'"),
+        (["--probe", "0,0", "--csv", "/nonexistent-dir/p.csv"], "--csv: got '/nonexistent-dir/p.csv'"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(args, fragment, capsys, tmp_path):
@@ -53,12 +62,12 @@ def test_subprocess_error_has_no_traceback(tmp_path):
 
 
 def test_json_report_matches_the_box(tmp_path, capsys):
-    """--json on a short box (2048 x 32 x 32, 150 s at 12 m/s, so each 0.1 s sample is one box
-    plane): sigma_1 is the IEC value; the hub sigmas equal those of sigma_1 times the mean of the
-    four nodes around the hub; U_eff, delta mean/std and I_eff equal the plain disk-node fit
+    """--json on a short box (1500 x 33 x 33, 150 s at 12 m/s: dx = U T / nx = 1.2 m, so each 0.1 s
+    sample is one box plane): sigma_1 is the IEC value; the hub sigmas equal those of sigma_1 times
+    the hub node (on the grid: 33 nodes); U_eff, delta mean/std and I_eff equal the plain disk-node fit
     (mean, sum y u / sum y^2, sum z u / sum z^2) of the mean profile plus scaled box after 50 s.
     A second run reads the cache."""
-    args = ["wind", "--model", "NTM", "--wind-speed", "12", "--seed", "3", "--nx", "2048",
+    args = ["wind", "--model", "NTM", "--wind-speed", "12", "--seed", "3", "--nx", "1500",
             "--duration", "150", "--transient", "50", "--cache-dir", str(tmp_path), "--json"]
     assert main(args) == 0
     r = json.loads(capsys.readouterr().out)
@@ -66,18 +75,19 @@ def test_json_report_matches_the_box(tmp_path, capsys):
                 "generation_s", "u_eff_mean_mps", "i_eff", "delta_mean_per_s", "delta_std_per_s"):
         assert key in r
     assert r["sigma_1_mps"] == pytest.approx(0.16 * (0.75 * 12 + 5.6))
-    assert r["box_shape"] == [2048, 32, 32] and r["box_spacing_m"] == [1.2, 6.0, 6.0]
+    assert r["box_shape"] == [1500, 33, 33] and r["box_spacing_m"] == pytest.approx([1.2, 6.0, 6.0])
     assert r["from_cache"] is False and r["generation_s"] > 0
     unit = np.load(r["cache_file"]).astype(float)
+    unit = unit[:, np.arange(1501) % 1500]  # t = 150 s is plane 1500, i.e. plane 0 (periodic)
     s1 = r["sigma_1_mps"]
-    hub = s1 * unit[:, :1501, 15:17, 15:17].mean(axis=(2, 3))
+    hub = s1 * unit[:, :, 16, 16]
     assert r["sigma_u_mps"] == pytest.approx(hub[0].std(), rel=1e-5)
     assert r["sigma_v_mps"] == pytest.approx(hub[1].std(), rel=1e-5)
     assert r["sigma_w_mps"] == pytest.approx(hub[2].std(), rel=1e-5)
-    c = (np.arange(32) - 15.5) * 6.0
+    c = (np.arange(33) - 16.0) * 6.0
     yy, zz = np.meshgrid(c, c, indexing="ij")
     inside = yy**2 + zz**2 <= (178.3 / 2) ** 2
-    u = 12.0 * ((119.0 + zz) / 119.0) ** 0.2 + s1 * unit[0, 500:1501]
+    u = 12.0 * ((119.0 + zz) / 119.0) ** 0.2 + s1 * unit[0, 500:]
     u_eff = u[:, inside].mean(axis=1)
     dh = (u[:, inside] * yy[inside]).sum(1) / (yy[inside] ** 2).sum()
     dv = (u[:, inside] * zz[inside]).sum(1) / (zz[inside] ** 2).sum()

@@ -163,30 +163,35 @@ def test_bad_construction_input():
         WindField(boxes[:, :, :32], BOX, np.array([0]), [10.0], [1.0], [0.0], ZH)
 
 
-def test_for_cases_scales_by_iec_sigma_and_shares_boxes(tmp_path, monkeypatch):
-    """for_cases: sigma_1 per case from IEC, one box per distinct seed (tensor built once), the
-    cases' directions; a box too short for the longest case at the highest speed is refused."""
+def test_for_cases_scales_by_iec_sigma_and_gives_each_case_its_box(tmp_path, monkeypatch):
+    """for_cases: sigma_1 per case from IEC, one box per case (NTM and ETM of seed 3 differ), one
+    tensor per geometry (dx = U T / nx: 10 and 12 m/s, two tensors), the cases' directions and
+    spacings; a rotor wider than the box, or a box too short with an explicit dx, is refused."""
     from tlac_core.wind import boxes as boxes_mod
 
     built = []
     real = boxes_mod.MannTensor
 
     def counting(*a, **k):
-        built.append(1)
+        built.append(a[0].dx)
         return real(*a, **k)
 
     monkeypatch.setattr(boxes_mod, "MannTensor", counting)
-    box = BoxConfig(nx=128, ny=8, nz=8, dx=2.0, dy=4.0, dz=4.0)
+    box = BoxConfig(nx=128, ny=8, nz=8, ny_domain=16, nz_domain=16, dy=4.0, dz=4.0)
     cases = [Case(model=m, wind_speed=v, seed=s, direction=math.radians(d), duration=20.0, transient=5.0)
              for m, v, s, d in [("NTM", 10.0, 3, 0), ("ETM", 12.0, 3, 8), ("NTM", 12.0, 4, -8)]]
     f = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
-    assert len(built) == 1 and f.n_boxes == 2
-    assert list(f.box_index) == [0, 0, 1]
+    assert sorted(built) == [10.0 * 20 / 128, 12.0 * 20 / 128] and f.n_boxes == 3
+    assert list(f.box_index) == [0, 1, 2]
+    assert np.allclose(f.dx, [10.0 * 20 / 128, 12.0 * 20 / 128, 12.0 * 20 / 128])
+    assert not np.allclose(f.unit_component(1, 0), f.unit_component(2, 0))
     assert np.allclose(f.sigma_u, [iec.case_sigma(c) for c in cases])
     assert np.allclose(f.direction, np.radians([0, 8, -8]))
     assert f.shear_exponent == 0.2
+    again = WindField.for_cases(cases[::-1], box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    assert np.array_equal(again.unit_component(2, 0), f.unit_component(0, 0))  # read back: same box
     with pytest.raises(ConfigError, match="duration"):
-        WindField.for_cases([Case(wind_speed=14.0, duration=20.0, transient=5.0)], box, SiteConfig(), 119.0,
-                            tmp_path, rotor_diameter=20.0)
+        WindField.for_cases([Case(wind_speed=14.0, duration=20.0, transient=5.0)], box.replace(dx=2.0),
+                            SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
     with pytest.raises(ConfigError, match="ny"):
         WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=178.3)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from wind_helpers import L_IEC, STAT_BOX, STAT_SEEDS
+from wind_helpers import L_IEC, STAT_BOX, STAT_SEEDS, f11_quadrature
 
 from tlac_core.config import BoxConfig
 from tlac_core.wind import mann
@@ -85,14 +85,15 @@ def test_lifetime_table_matches_hyp2f1():
 def test_unit_boxes_have_exact_sigma_u_and_mann_ratios(stat_tensor):
     """After rescaling, the realised sigma_u over the whole box is 1 to 1e-6 for every seed; v and
     w share the factor, so the 4-seed mean ratios are the Mann ones: sigma_v/sigma_u = 0.7 +- 0.07,
-    sigma_w/sigma_u = 0.5 +- 0.07. Shape (3, nx, ny, nz), float32, zero mean."""
+    sigma_w/sigma_u = 0.5 +- 0.07. Shape (3, nx, ny, nz), float32; the window of a larger domain
+    has a small mean (the domain's is zero)."""
     ratios = []
     for seed in STAT_SEEDS[:4]:
         b = stat_tensor.generate(seed)
         assert b.dtype == np.float32 and b.shape == (3, STAT_BOX.nx, STAT_BOX.ny, STAT_BOX.nz)
         su = float(np.std(b[0], dtype=np.float64))
         assert su == pytest.approx(1.0, rel=1e-6)
-        assert abs(float(np.mean(b, dtype=np.float64))) < 1e-5
+        assert abs(float(np.mean(b, dtype=np.float64))) < 0.1
         ratios.append([np.std(b[1], dtype=np.float64) / su, np.std(b[2], dtype=np.float64) / su])
     rv, rw = np.mean(ratios, axis=0)
     print(f"sigma_v/sigma_u {rv:.3f}, sigma_w/sigma_u {rw:.3f}")
@@ -102,15 +103,16 @@ def test_unit_boxes_have_exact_sigma_u_and_mann_ratios(stat_tensor):
 
 def test_low_wavenumber_correction_matters():
     """Without the Mann (1998) cell averaging the lowest-k1 lattice points put a huge w variance
-    in the box (sigma_w/sigma_u > 0.9); with it, about 0.5. Same seed, same geometry."""
+    in the box (sigma_w/sigma_u > 0.62 on the 384 m domain, 1.1 on the old 192 m one); with it,
+    about 0.5. Same seed, same geometry."""
     box = BoxConfig(nx=1024, dx=9.6)  # same 9830 m length; only k1 < 0.33 rad/m matter here
     with_fix = MannTensor(box, L_IEC).generate_raw(5)
     without = MannTensor(box, L_IEC, low_k_correction=False).generate_raw(5)
     r_with = component_std(with_fix[2]) / component_std(with_fix[0])
     r_without = component_std(without[2]) / component_std(without[0])
     print(f"sigma_w/sigma_u with {r_with:.2f}, without {r_without:.2f}")
-    assert r_without > 0.9
-    assert r_with < 0.65
+    assert r_without > 0.62
+    assert r_with == pytest.approx(0.5, abs=0.07)
 
 
 def _f11_within_grid(k1, box, length_scale, gamma):
@@ -131,12 +133,16 @@ def _f11_within_grid(k1, box, length_scale, gamma):
     return w2 @ (c[..., 0, :] ** 2).sum(-1) @ w3
 
 
-def _band_variance(f_lo, f_hi, speed, box, length_scale, gamma):
-    """Two-sided integral of F11 over the band [f_lo, f_hi] Hz at mean speed ``speed`` (k = 2 pi f/U)."""
+def _band_variance(f_lo, f_hi, speed, box, length_scale, gamma, *, whole_plane=False):
+    """Two-sided integral of F11 over the band [f_lo, f_hi] Hz at mean speed ``speed`` (k = 2 pi f/U),
+    F11 within the grid's lateral Nyquist limits or (``whole_plane``) over all k2, k3."""
     x, w = np.polynomial.legendre.leggauss(12)
     la, lb = math.log(2 * math.pi * f_lo / speed), math.log(2 * math.pi * f_hi / speed)
     lk = (la + lb) / 2 + (lb - la) / 2 * x
-    f11 = [_f11_within_grid(math.exp(li), box, length_scale, gamma) for li in lk]
+    if whole_plane:
+        f11 = [f11_quadrature(math.exp(li), length_scale, gamma, 300.0, 300.0, 40) for li in lk]
+    else:
+        f11 = [_f11_within_grid(math.exp(li), box, length_scale, gamma) for li in lk]
     return 2 * sum(wi * (lb - la) / 2 * math.exp(li) * fi for wi, li, fi in zip(w, lk, f11, strict=True))
 
 
@@ -149,12 +155,13 @@ def test_quadrature_reproduces_the_isotropic_one_dimensional_spectrum():
         assert _f11_within_grid(k1, wide, L_IEC, 0.0) == pytest.approx(exact, rel=0.01)
 
 
-def test_point_u_spectrum_follows_the_mann_shape(raw_boxes):
+def test_point_u_spectrum_follows_the_mann_model_with_compensation(raw_boxes):
     """u band variance at the grid nodes around the hub (central 16 x 16, mean of 8 seeds, U =
-    12 m/s) within 15 % of the analytic Mann F11 restricted to the grid's lateral Nyquist limits,
-    in four bands between 0.02 and 0.5 Hz. Raw boxes (alpha eps^(2/3) = 1): absolute, not shape."""
+    12 m/s) within 15 % of the analytic Mann F11 over the whole (k2, k3) plane (the compensation
+    puts back what the 6 m grid cannot hold: without it the 0.5-1 Hz band is ~45 % low), in five
+    bands between 0.02 and 1 Hz. Raw boxes (alpha eps^(2/3) = 1): absolute, not shape."""
     speed = 12.0
-    bands = [(0.02, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.5)]
+    bands = [(0.02, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.5), (0.5, 1.0)]
     u = raw_boxes[:, 0, :, 8:24, 8:24].astype(np.float64)
     p = np.abs(np.fft.rfft(u, axis=1) / STAT_BOX.nx) ** 2  # periodic box: no window needed
     p[:, 1:-1] *= 2.0  # one-sided
@@ -163,25 +170,29 @@ def test_point_u_spectrum_follows_the_mann_shape(raw_boxes):
     errors = []
     for lo, hi in bands:
         box_var = p[(f >= lo) & (f < hi)].sum()
-        errors.append(box_var / _band_variance(lo, hi, speed, STAT_BOX, L_IEC, GAMMA) - 1)
+        errors.append(box_var / _band_variance(lo, hi, speed, STAT_BOX, L_IEC, GAMMA, whole_plane=True) - 1)
     print("band errors", [f"{e:+.3f}" for e in errors])
     assert np.all(np.abs(errors) < 0.15)
 
 
 def test_same_seed_same_box_different_seed_different_box():
-    """Determinism: a seed gives identical numbers (also with another chunk size, and from a
-    Generator); another seed gives a different box."""
-    box = BoxConfig(nx=512, ny=8, nz=8, dx=4.0, dy=8.0, dz=8.0)
+    """Determinism: a seed gives identical numbers (also with one noise thread instead of two, and
+    from a Generator seeded alike); entropy words equal their SeedSequence; another seed gives a
+    different box."""
+    box = BoxConfig(nx=512, ny=8, nz=8, ny_domain=16, nz_domain=16, dx=4.0, dy=8.0, dz=8.0)
     tensor = MannTensor(box, L_IEC)
     a = tensor.generate(7)
     assert np.array_equal(a, tensor.generate(7))
-    assert np.array_equal(a, MannTensor(box, L_IEC).generate(np.random.default_rng(7)))
-    old = mann._K1_CHUNK
+    g1, g2 = np.random.default_rng(7), np.random.default_rng(7)
+    from_g = MannTensor(box, L_IEC).generate(g1)
+    assert np.array_equal(from_g, tensor.generate(g2)) and not np.array_equal(from_g, tensor.generate(g1))
+    old = mann._NOISE_THREADS
     try:
-        mann._K1_CHUNK = 100
+        mann._NOISE_THREADS = 1
         assert np.array_equal(a, MannTensor(box, L_IEC).generate(7))
     finally:
-        mann._K1_CHUNK = old
+        mann._NOISE_THREADS = old
+    assert np.array_equal(tensor.generate((5, 6)), tensor.generate(np.random.SeedSequence([5, 6])))
     b = tensor.generate(8)
     assert not np.allclose(a, b)
     assert abs(np.corrcoef(a[0].ravel(), b[0].ravel())[0, 1]) < 0.2
@@ -194,7 +205,7 @@ def test_length_scale_default_and_bad_seed():
     assert mann.length_scale_for(BoxConfig(length_scale=29.4), 119.0) == 29.4
     from tlac_core.schema import ConfigError
 
-    box = BoxConfig(nx=16, ny=4, nz=4)
-    for bad in (1.5, -1, "3", True):
+    box = BoxConfig(nx=16, ny=4, nz=4, ny_domain=4, nz_domain=4, dx=1.0)
+    for bad in (1.5, -1, "3", True, (), (1, -2), [2**32]):
         with pytest.raises(ConfigError, match="seed"):
             MannTensor(box, L_IEC).generate(bad)
