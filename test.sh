@@ -2,6 +2,8 @@
 # Install what the tests need on a fresh Debian machine and run the whole suite.
 #   - Debian's Chromium (headless browser tests; needs root or sudo, installed once)
 #   - a virtual environment .venv with tlac and its [test] extra, versions from constraints.txt
+#   - hipersim (DTU's Mann generator, the wind tests' oracle) without its dependencies: they pull
+#     GPL wetb, matplotlib, netCDF4...; what it imports (numpy, scipy, xarray, tqdm) is in [test]
 # Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -16,6 +18,7 @@ fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[test]"
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt hipersim
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback
