@@ -19,7 +19,7 @@ from tlac_core.simulation.cases import reference_set
 from tlac_core.simulation.runner import run_cases
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store
-from tlac_core.wind.boxes import unit_boxes
+from tlac_core.wind.boxes import case_boxes
 
 
 def main() -> dict:
@@ -28,7 +28,8 @@ def main() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         cache = Path(tmp)
         t0 = time.perf_counter()
-        unit_boxes(setup.box, sorted({c.seed for c in cases}), setup.turbine.rotor.hub_height, cache)
+        for _ in case_boxes(cases, setup.box, setup.turbine.rotor.hub_height, cache):  # one field per case
+            pass
         print(f"boxes generated in {time.perf_counter() - t0:.1f} s (not timed below)", flush=True)
         run_cases(cases[:1], setup, Store(cache / "warm"), cache_dir=cache)  # numba and table caches warm
         out = {}

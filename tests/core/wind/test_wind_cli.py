@@ -107,3 +107,26 @@ def test_text_report(tmp_path, capsys):
                  "--transient", "20", "--cache-dir", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "sigma_1        3.3843 m/s (IEC ETM)" in out and "rotor average" in out
+
+
+def test_probe_csv_holds_the_box_at_the_probe_nodes(tmp_path, capsys):
+    """--probe 0,0 --probe 12,-6 --csv on a 1500-point box at 12 m/s for 150 s (dx = 1.2 m: every
+    0.1 s row is one box plane; both probes on nodes): the header is time_s then u/v/w_mps_K per
+    probe in the order given, and each value is the plain box node (y = 12 m is node 16 + 2, y to
+    the left; z = -6 m node 16 - 1) times sigma_1, u plus the power-law mean wind at its height."""
+    csv = tmp_path / "probes.csv"
+    args = ["wind", "--wind-speed", "12", "--seed", "2", "--nx", "1500", "--duration", "150", "--transient", "50",
+            "--cache-dir", str(tmp_path), "--json", "--probe", "0,0", "--probe", "12,-6", "--csv", str(csv)]
+    assert main(args) == 0
+    r = json.loads(capsys.readouterr().out)
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header == ["time_s", "u_mps_1", "v_mps_1", "w_mps_1", "u_mps_2", "v_mps_2", "w_mps_2"]
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert table.shape == (1501, 7)
+    assert np.allclose(table[:, 0], np.arange(1501) * 0.1, atol=1e-4)
+    unit = np.load(r["cache_file"]).astype(float)[:, np.arange(1501) % 1500]
+    s1 = r["sigma_1_mps"]
+    for k, (iy, iz, z) in enumerate([(16, 16, 0.0), (18, 15, -6.0)]):
+        mean = 12.0 * ((119.0 + z) / 119.0) ** 0.2
+        expect = np.stack([mean + s1 * unit[0, :, iy, iz], s1 * unit[1, :, iy, iz], s1 * unit[2, :, iy, iz]], 1)
+        assert np.allclose(table[:, 1 + 3 * k:4 + 3 * k], expect, atol=2e-6), k
