@@ -103,14 +103,18 @@ def main() -> dict:
     with tempfile.TemporaryDirectory(prefix="tlac-bench-wind-") as tmp:
         cache = Path(tmp)
         with TreeMemory() as mem:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             n = sum(1 for _ in case_boxes(cases, box, HUB_HEIGHT, cache))
             res["generate_36_boxes_s"] = time.perf_counter() - t0
+            res["generate_36_boxes_cpu_s"] = time.process_time() - c0
+        res["load_average_1min"] = psutil.getloadavg()[0]
         res["peak_rss_generation_mb"] = max(peak_rss_mb(), mem.peak)
         files = list(wind_dir(cache).glob("*.npy"))
         res["disk_gb"] = sum(f.stat().st_size for f in files) / 1e9
         assert n == len(cases) == len(files)
-        print(f"{n} boxes generated and cached: {res['generate_36_boxes_s']:.1f} s (budget <= 90 s), "
+        print(f"{n} boxes generated and cached: {res['generate_36_boxes_s']:.1f} s (budget <= 90 s; "
+              f"{res['generate_36_boxes_cpu_s']:.0f} CPU-s over both cores, load average "
+              f"{res['load_average_1min']:.1f} of 2 cores), "
               f"{res['disk_gb']:.2f} GB on disk (budget <= 4), peak RSS {res['peak_rss_generation_mb']:.0f} MiB "
               f"(budget <= 3072)", flush=True)
         t0 = time.perf_counter()

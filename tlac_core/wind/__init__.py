@@ -4,7 +4,7 @@ field and the 'actual' rotor-averaged wind (DESIGN.md 4.1).
 Imports only numpy, scipy, the standard library and tlac_core.schema/config/paths.
 """
 
-from tlac_core.wind.boxes import box_path, iter_unit_boxes, unit_box, unit_boxes
+from tlac_core.wind.boxes import box_path, case_boxes, case_seed, iter_unit_boxes, unit_box, unit_boxes
 from tlac_core.wind.field import WindField
 from tlac_core.wind.iec import (
     average_wind_speed,
@@ -38,6 +38,8 @@ __all__ = [
     "WindField",
     "average_wind_speed",
     "box_path",
+    "case_boxes",
+    "case_seed",
     "case_sigma",
     "disk_mask",
     "etm_sigma",
