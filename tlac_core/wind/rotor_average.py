@@ -20,6 +20,7 @@ import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
+import numba
 import numpy as np
 
 from tlac_core.schema import ConfigError
@@ -120,19 +121,36 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
     y, z = field.y_nodes, field.z_nodes
     mask = disk_mask(y, z, radius)
     w = linear_shear_weights(y[:, None], z[None, :], mask)
-    wmat = w.reshape(3, -1).T.astype(np.float32)  # (ny*nz, 3)
+    wmat = w.reshape(3, -1).T.copy()  # (ny*nz, 3)
     nx = field.box.nx
     fits = np.empty((field.n_boxes, 2, nx, 3))
     for b in range(field.n_boxes):
         for c in (0, 1):
             comp = field.unit_component(b, c)
-            for x0 in range(0, nx, 1024):  # float32 BLAS on contiguous slabs
-                slab = np.ascontiguousarray(comp[x0:x0 + 1024]).reshape(-1, wmat.shape[0])
-                fits[b, c, x0:x0 + 1024] = slab @ wmat
+            # compiled, not BLAS: a threaded sgemm sums in an order that depends on its thread
+            # count, and runs of one case must agree bit for bit on every executor
+            _fit_planes(comp.reshape(nx, -1), wmat, fits[b, c])
     prof = field.profile_factor(np.broadcast_to(z[None, :], mask.shape))
     mean_fit = np.tensordot(w, prof, axes=([1, 2], [0, 1]))
     cache[radius] = (fits, mean_fit)
     return cache[radius]
+
+
+@numba.njit(cache=True, nogil=True)
+def _fit_planes(planes, wmat, out):
+    """out[i, :] = sum_k planes[i, k] wmat[k, :] in float64, in a fixed order."""
+    for i in range(planes.shape[0]):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(planes.shape[1]):
+            v = np.float64(planes[i, k])
+            a0 += v * wmat[k, 0]
+            a1 += v * wmat[k, 1]
+            a2 += v * wmat[k, 2]
+        out[i, 0] = a0
+        out[i, 1] = a1
+        out[i, 2] = a2
 
 
 def rotor_average(field: WindField, times, radius: float) -> LinearShear:
