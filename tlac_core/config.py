@@ -67,15 +67,15 @@ class BoxConfig(Params):
         for name in ("nx", "ny_domain", "nz_domain"):
             if getattr(self, name) % 2:
                 raise ConfigError(name, getattr(self, name), "an even number of points")
-        for name, dom in (("ny", "ny_domain"), ("nz", "nz_domain")):
-            if getattr(self, name) > getattr(self, dom):
-                raise ConfigError(name, getattr(self, name), f"<= {dom} ({getattr(self, dom)})")
         nbytes = 3 * 4 * self.nx * self.ny_domain * self.nz_domain
         if nbytes > MAX_BOX_BYTES:
             raise ConfigError(
                 "nx", self.nx,
                 f"nx*ny_domain*nz_domain <= {MAX_BOX_BYTES // 12} points (box would hold {nbytes / 1e9:.1f} GB)",
             )
+        for name, dom in (("ny", "ny_domain"), ("nz", "nz_domain")):
+            if getattr(self, name) > getattr(self, dom):
+                raise ConfigError(name, getattr(self, name), f"<= {dom} ({getattr(self, dom)})")
 
     @property
     def length_x(self) -> float:

@@ -67,7 +67,7 @@ def test_box_cover_rule_and_power_of_two_helper():
     with pytest.raises(ConfigError, match="ny_domain"):  # a periodic image closer than the rotor
         BoxConfig(ny_domain=48).check_covers(10.0, 100.0, 178.3)
     with pytest.raises(ConfigError, match="GB"):
-        BoxConfig(nx=2**17, ny=512, nz=512, ny_domain=512, nz_domain=512)
+        BoxConfig(nx=2**17, ny=512, nz=512)
 
 
 def test_canonical_json_is_order_independent_and_si():
