@@ -22,6 +22,7 @@ eq. A.6 summed over all aliases); without it the 6 m grid loses most u-variance 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
@@ -311,12 +312,15 @@ class MannTensor:
         n2, n3 = box.ny_domain, box.nz_domain
         nxh = self._amp.shape[0]
         spec = np.empty((3, nxh, n2, n3), dtype=np.complex64)
+        local = threading.local()  # one noise buffer per thread, reused over its chunks
 
         def fill(ci: int) -> None:
             c0, c1 = ci * _K1_CHUNK, min((ci + 1) * _K1_CHUNK, nxh)
-            rng = np.random.Generator(np.random.PCG64(children[ci]))
-            noise = rng.standard_normal((c1 - c0, 3, n2, n3, 2), dtype=np.float32).view(np.complex64)[..., 0]
-            _mix(self._amp[c0:c1], noise, spec[:, c0:c1])
+            if not hasattr(local, "buf"):
+                local.buf = np.empty((_K1_CHUNK, 3, n2, n3, 2), dtype=np.float32)
+            raw = local.buf[: c1 - c0]
+            np.random.Generator(np.random.PCG64(children[ci])).standard_normal(out=raw, dtype=np.float32)
+            _mix(self._amp[c0:c1], raw.view(np.complex64)[..., 0], spec[:, c0:c1])
 
         with ThreadPoolExecutor(_NOISE_THREADS) as pool:
             list(pool.map(fill, range(len(children))))
@@ -325,9 +329,10 @@ class MannTensor:
             # lateral transforms, each followed by the crop to the window (z first: fewer y rows)
             lat = scipy.fft.ifft(spec[i], axis=2, norm="forward", workers=_FFT_WORKERS, overwrite_x=True)
             lat = scipy.fft.ifft(lat[:, :, : box.nz], axis=1, norm="forward", workers=_FFT_WORKERS)
-            window = np.ascontiguousarray(lat[:, : box.ny])
+            window = np.ascontiguousarray(np.moveaxis(lat[:, : box.ny], 0, -1))  # x last: contiguous FFTs
             del lat
-            out[i] = scipy.fft.irfft(window, n=box.nx, axis=0, norm="forward", workers=_FFT_WORKERS)
+            out[i] = np.moveaxis(scipy.fft.irfft(window, n=box.nx, axis=-1, norm="forward", workers=_FFT_WORKERS),
+                                 -1, 0)
         return out
 
     def generate(self, seed: int | Sequence[int] | np.random.SeedSequence | np.random.Generator) -> np.ndarray:
