@@ -5,6 +5,8 @@
 #   - the real DTUWEC for the oracle tests: the [dtuwec] extra (Intel runtime) and DTU's files
 #     (h2lib-tests, without its HAWC2 requirements); about 25 s and 1.3 GB. TLAC_SKIP_DTUWEC=1 leaves
 #     them out (the DTUWEC tests then skip); otherwise TLAC_REQUIRE_DTUWEC=1 makes a skip a failure.
+#   - hipersim (DTU's Mann generator, the wind tests' oracle) without its dependencies: they pull
+#     GPL wetb, matplotlib, netCDF4...; what it imports (numpy, scipy, xarray, tqdm) is in [test]
 # Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -25,6 +27,7 @@ if [ "$extras" = test,dtuwec ]; then
   .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt --no-deps h2lib-tests
   export TLAC_REQUIRE_DTUWEC=1
 fi
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt hipersim
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback

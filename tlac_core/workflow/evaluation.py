@@ -66,17 +66,17 @@ def held_out_cases(cases: Sequence[Case], n_seeds: int = 6) -> list[Case]:
 
 
 def setup_covering(setup: Setup, cases: Sequence[Case]) -> Setup:
-    """``setup``, with a turbulence box long enough for every case of ``cases`` when its own box
-    is not (the threshold set's 16 m/s bin needs 11.2 km for 700 s; the default box holds
-    9.8 km): the shortest power-of-two ``nx`` at the same spacing, cross-section and spectrum.
-    The threshold runs then differ from the evaluated ones only in the box length."""
-    need = max(c.wind_speed * c.duration for c in cases)
+    """``setup``, with a turbulence box long enough for every case of ``cases``. The default box
+    resolves dx = U T / nx per case, so it covers any case as it is; a box with an explicit dx
+    gets the shortest power-of-two ``nx`` at that spacing (e.g. the threshold set's 16 m/s bin
+    needs 11.2 km for 700 s). The threshold runs then differ from the evaluated ones only in the
+    box length."""
     box = setup.box
-    if need <= box.length_x + 1e-9:
+    need = max(c.wind_speed * c.duration for c in cases)
+    if box.dx is None or need <= box.length_x + 1e-9:
         return setup
-    longer = type(box).covering(max(c.wind_speed for c in cases), max(c.duration for c in cases), dx=box.dx,
-                                **{k: getattr(box, k) for k in ("ny", "nz", "dy", "dz", "gamma", "length_scale")})
-    return dataclasses.replace(setup, box=longer)
+    nx = 2 ** max(4, math.ceil(math.log2(need / box.dx - 1e-9)))
+    return dataclasses.replace(setup, box=box.replace(nx=nx))
 
 
 def seeds_of(cases: Sequence[Case]) -> list[int]:

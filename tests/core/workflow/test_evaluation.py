@@ -171,14 +171,17 @@ def test_in_sample_thresholds_are_labelled():
 
 
 def test_threshold_runs_get_a_box_long_enough_for_16_m_per_s():
+    from tlac_core.config import BoxConfig
     from tlac_core.workflow.evaluation import setup_covering
 
-    setup = default_setup()
-    assert setup_covering(setup, reference_set().cases()) is setup  # 14 m/s x 700 s fits
-    longer = setup_covering(setup, held_out_cases(reference_set().cases()))
+    setup = default_setup()  # dx follows each case: every box covers its own case
+    assert setup_covering(setup, held_out_cases(reference_set().cases())) is setup
+    fixed = default_setup(box=BoxConfig(nx=8192, dx=1.2))
+    assert setup_covering(fixed, reference_set().cases()) is fixed  # 14 m/s x 700 s fits 9.8 km
+    longer = setup_covering(fixed, held_out_cases(reference_set().cases()))
     assert longer.box.length_x >= 16.0 * 700.0 and longer.box.nx == 16384
-    assert longer.box.replace(nx=setup.box.nx) == setup.box and longer.turbine == setup.turbine
-    assert longer.controller == setup.controller and longer.estimator == setup.estimator
+    assert longer.box.replace(nx=fixed.box.nx) == fixed.box and longer.turbine == fixed.turbine
+    assert longer.controller == fixed.controller and longer.estimator == fixed.estimator
 
 
 def test_report_intervals_bracket_the_change_when_the_turbulence_differs():
