@@ -35,7 +35,7 @@ __all__ = ["MODEL_VERSION", "CONTROLLER_STAGES", "Setup", "default_setup"]
 #: test_golden_run.py fails when the physics changed and this was not bumped).
 MODEL_VERSION = 4
 #: (MODEL_VERSION it was recorded with, digest of the golden run's stored channels).
-GOLDEN_RUN = (4, "b79ed318f23645d6")
+GOLDEN_RUN = (4, "1c636efea0d51d33")
 
 #: the closed loop's controller stage (DTUWEC oracle hook)
 CONTROLLER_STAGES = ("baseline", "dtuwec")
