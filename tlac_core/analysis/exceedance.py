@@ -39,7 +39,7 @@ from tlac_core.analysis.segments import segment_table
 from tlac_core.schema import ConfigError
 
 __all__ = ["EXTREME_CHANNELS", "Extremes", "ExceedanceCurve", "extremes", "plotting_positions",
-           "fit_extremes", "exceedance_curve", "exceedance", "compare"]
+           "fit_extremes", "exceedance_curve", "exceedance", "compare", "isf", "check_sample", "distribution_of"]
 
 #: extreme channel -> segment-table column it is the maximum of
 EXTREME_CHANNELS = {"tower_base_fa": "tower_base_fa_max", "blade_root_moop": "blade_root_moop_max",
@@ -97,7 +97,7 @@ class ExceedanceCurve:
 
     def load_at(self, p):
         """Fitted load [N m] exceeded with probability ``p`` per block (the fit's ``isf``)."""
-        return _isf(self.distribution, _probabilities("p", p), self.params)
+        return isf(self.distribution, _probabilities("p", p), self.params)
 
 
 def _probabilities(name: str, p) -> np.ndarray:
@@ -149,14 +149,20 @@ def plotting_positions(n: int, method: str = "weibull") -> np.ndarray:
     return (i - a) / (n + b)
 
 
-def _isf(distribution: str, p: np.ndarray, params: tuple[float, ...]):
+def distribution_of(distribution: str):
+    """The scipy.stats distribution of ``distribution`` ("gumbel" or "gev")."""
     from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
-    dist = stats.gumbel_r if distribution == "gumbel" else stats.genextreme
-    out = dist.isf(p, *params)
+    _choice("distribution", distribution, DISTRIBUTIONS)
+    return stats.gumbel_r if distribution == "gumbel" else stats.genextreme
+
+
+def isf(distribution: str, p, params: tuple[float, ...]):
+    """Load exceeded with probability ``p`` under the fit (float for a scalar ``p``)."""
+    out = distribution_of(distribution).isf(np.asarray(p, float), *params)
     return float(out) if np.ndim(out) == 0 else out
 
 
-def _check_sample(values) -> np.ndarray:
+def check_sample(values) -> np.ndarray:
     x = np.asarray(values, float).ravel()
     if x.size < 3 or not np.all(np.isfinite(x)) or np.ptp(x) == 0:
         raise ConfigError("values", f"{x.size} values", "at least 3 finite values, not all equal")
@@ -167,7 +173,7 @@ def fit_extremes(values, distribution: str = "gumbel") -> tuple[float, ...]:
     """Maximum-likelihood fit: gumbel -> (loc, scale); gev -> (c, loc, scale) (scipy's c)."""
     from scipy import stats  # deferred: importing scipy.stats costs the app ~0.8 s of start-up
     _choice("distribution", distribution, DISTRIBUTIONS)
-    x = _check_sample(values)
+    x = check_sample(values)
     mu, sd = float(x.mean()), float(x.std())
     z = (x - mu) / sd
     with warnings.catch_warnings():
@@ -188,7 +194,7 @@ def exceedance_curve(values, *, channel: str = "", groups=None, plotting_positio
     ``groups`` (n,): bootstrap cluster of each value (the seed); None makes every value its own
     cluster. ``p_grid``: exceedance probabilities of the fitted curve (default: 120 points
     log-spaced from min(1e-3, targets, 0.5/(n+1)) to 0.99). ``n_boot`` = 0 skips the band."""
-    x = _check_sample(values)
+    x = check_sample(values)
     targets = _probabilities("probabilities", probabilities).ravel()
     if not (isinstance(confidence, (int, float)) and 0 < confidence < 1):
         raise ConfigError("confidence", confidence, "a number in (0, 1)")
@@ -212,7 +218,7 @@ def exceedance_curve(values, *, channel: str = "", groups=None, plotting_positio
     for b in range(n_boot):
         sample = x[np.concatenate([members[k] for k in rng.integers(0, labels.size, labels.size)])]
         try:
-            boot[b] = _isf(distribution, all_p, fit_extremes(sample, distribution))
+            boot[b] = isf(distribution, all_p, fit_extremes(sample, distribution))
         except (ConfigError, ValueError, FloatingPointError):
             pass  # a degenerate resample (e.g. all values equal): left out, counted in n_failed
     failed = int(np.isnan(boot).all(axis=1).sum()) if n_boot else 0
@@ -226,10 +232,10 @@ def exceedance_curve(values, *, channel: str = "", groups=None, plotting_positio
     return ExceedanceCurve(
         channel=channel, values=x[order], probability=plotting_positions(x.size, plotting_position),
         plotting_position=plotting_position, distribution=distribution, params=params, p_grid=grid,
-        fitted=np.asarray(_isf(distribution, grid, params), float),
+        fitted=np.asarray(isf(distribution, grid, params), float),
         band_lower=lower[:k], band_upper=upper[:k],
         confidence=float(confidence), n_boot=int(n_boot), n_groups=int(labels.size), n_failed=failed,
-        targets=targets, target_loads=np.asarray(_isf(distribution, targets, params), float).reshape(-1),
+        targets=targets, target_loads=np.asarray(isf(distribution, targets, params), float).reshape(-1),
         target_lower=lower[k:], target_upper=upper[k:])
 
 
@@ -258,7 +264,7 @@ def compare(baseline_extremes: Extremes | Mapping[str, ExceedanceCurve],
 
     def loads(src, name):
         if isinstance(src, Extremes):
-            return {c: _isf(distribution, p, fit_extremes(src.values(c), distribution)) for c in src.channels}
+            return {c: isf(distribution, p, fit_extremes(src.values(c), distribution)) for c in src.channels}
         if isinstance(src, Mapping) and all(isinstance(v, ExceedanceCurve) for v in src.values()):
             return {c: v.load_at(p) for c, v in src.items()}
         raise ConfigError(name, type(src).__name__, "Extremes or a mapping of ExceedanceCurve")

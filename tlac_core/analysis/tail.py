@@ -26,7 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tlac_core.analysis.exceedance import DISTRIBUTIONS, fit_extremes
+from tlac_core.analysis.exceedance import DISTRIBUTIONS, fit_extremes, isf
+from tlac_core.analysis.exceedance import check_sample as _sample
+from tlac_core.analysis.exceedance import distribution_of as _dist
 from tlac_core.schema import ConfigError
 
 __all__ = ["TailFit", "fit_tails", "better_fit", "refit", "isf", "empirical_load_at", "resolution_limit",
@@ -50,26 +52,6 @@ class TailFit:
     def load_at(self, p):
         """Load [N m] exceeded with probability ``p`` per block."""
         return isf(self.distribution, p, self.params)
-
-
-def _dist(distribution: str):
-    from scipy import stats  # deferred: scipy.stats costs the app's start-up ~0.8 s
-    if distribution not in DISTRIBUTIONS:
-        raise ConfigError("distribution", distribution, "one of " + ", ".join(DISTRIBUTIONS))
-    return stats.gumbel_r if distribution == "gumbel" else stats.genextreme
-
-
-def isf(distribution: str, p, params):
-    """Load exceeded with probability ``p`` under the fit (float for a scalar ``p``)."""
-    out = _dist(distribution).isf(np.asarray(p, float), *params)
-    return float(out) if np.ndim(out) == 0 else out
-
-
-def _sample(values) -> np.ndarray:
-    x = np.asarray(values, float).ravel()
-    if x.size < 3 or not np.all(np.isfinite(x)) or np.ptp(x) == 0:
-        raise ConfigError("values", f"{x.size} values", "at least 3 finite values, not all equal")
-    return x
 
 
 def _anderson_darling(x_sorted: np.ndarray, cdf: np.ndarray) -> float:
