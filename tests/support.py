@@ -4,6 +4,7 @@ stopping a server with every process it started."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -81,3 +82,18 @@ def stop_process_tree(proc) -> None:
             k.kill()
         except psutil.NoSuchProcess:
             pass
+
+
+def dtuwec_files():
+    """The real DTUWEC's files (tlac_core.control.dtuwec.find_dtuwec), or a skip, or a failure
+    under TLAC_REQUIRE_DTUWEC=1 (set by test.sh when it installed the extra)."""
+    import pytest
+
+    from tlac_core.control import dtuwec
+
+    try:
+        return dtuwec.find_dtuwec()
+    except dtuwec.DtuwecUnavailable as exc:
+        if os.environ.get("TLAC_REQUIRE_DTUWEC") == "1":
+            pytest.fail(f"TLAC_REQUIRE_DTUWEC=1 but {exc}")
+        pytest.skip(str(exc))

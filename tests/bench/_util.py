@@ -18,3 +18,20 @@ def timer(results: dict, key: str):
     t0 = time.perf_counter()
     yield
     results[key] = time.perf_counter() - t0
+
+
+def timed_run_cases(cases, setup, store, cache, workers: int | None):
+    """``run_cases`` in this process (``workers`` None) or on a spawn pool of ``workers``:
+    (run summary, wall time [s])."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tlac_core.simulation.runner import run_cases
+
+    t0 = time.perf_counter()
+    if workers is None:
+        summary = run_cases(cases, setup, store, cache_dir=cache)
+    else:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+            summary = run_cases(cases, setup, store, executor=ex, cache_dir=cache)
+    return summary, time.perf_counter() - t0

@@ -7,13 +7,11 @@ The boxes are generated once into a scratch cache first (not timed).
 
 from __future__ import annotations
 
-import multiprocessing
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from _util import peak_rss_mb
+from _util import peak_rss_mb, timed_run_cases
 
 from tlac_core.simulation.cases import reference_set
 from tlac_core.simulation.runner import run_cases
@@ -35,14 +33,7 @@ def main() -> dict:
         out = {}
         for label, workers in (("local", None), ("process2", 2)):
             store = Store(cache / label)
-            t0 = time.perf_counter()
-            if workers is None:
-                s = run_cases(cases, setup, store, cache_dir=cache)
-            else:
-                ctx = multiprocessing.get_context("spawn")
-                with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
-                    s = run_cases(cases, setup, store, executor=ex, cache_dir=cache)
-            wall = time.perf_counter() - t0
+            s, wall = timed_run_cases(cases, setup, store, cache, workers)
             ratio = 36 * 700.0 / wall
             print(f"{label:9s}: {wall:6.1f} s wall for 36 x 700 s, {ratio:6.0f} turbine-s per wall-s "
                   f"(must <= 60 s, target <= 10 s)", flush=True)

@@ -10,16 +10,14 @@ pool of two workers; the memory of the whole process tree is sampled). Sample we
 from __future__ import annotations
 
 import math
-import multiprocessing
 import tempfile
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import psutil
-from _util import peak_rss_mb
+from _util import peak_rss_mb, timed_run_cases
 
 from tlac_core.config import BoxConfig
 from tlac_core.paths import wind_dir
@@ -79,14 +77,7 @@ def _blade_points(n_cases: int, phi: float):
 def _closed_loop(cases, setup, cache: Path, label: str, workers: int | None) -> dict:
     store = Store(cache / f"store-{label}")
     with TreeMemory() as mem:
-        t0 = time.perf_counter()
-        if workers is None:
-            s = run_cases(cases, setup, store, cache_dir=cache)
-        else:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
-                s = run_cases(cases, setup, store, executor=ex, cache_dir=cache)
-        wall = time.perf_counter() - t0
+        s, wall = timed_run_cases(cases, setup, store, cache, workers)
     assert s.computed == len(cases)
     print(f"closed loop {label:9s}: {wall:6.1f} s wall for {len(cases)} x 700 s, peak memory of the process "
           f"tree {mem.peak:.0f} MiB (budget <= 3072)", flush=True)

@@ -7,22 +7,17 @@ turns the skip into a failure.
 
 import ctypes
 import math
-import os
 
 import numpy as np
 import pytest
 
+from tests.support import dtuwec_files
 from tlac_core.control import dtuwec
 from tlac_core.control.baseline import load_controller, ramp
 
 
 def _files():
-    try:
-        return dtuwec.find_dtuwec()
-    except dtuwec.DtuwecUnavailable as exc:
-        if os.environ.get("TLAC_REQUIRE_DTUWEC") == "1":
-            pytest.fail(f"TLAC_REQUIRE_DTUWEC=1 but {exc}")
-        pytest.skip(str(exc))
+    return dtuwec_files()
 
 
 @pytest.fixture(scope="module")

@@ -10,12 +10,11 @@ Skipped without the extra unless ``TLAC_REQUIRE_DTUWEC=1`` (test.sh sets it).
 """
 
 import math
-import os
 
 import numpy as np
 import pytest
 
-from tests.support import uniform_field
+from tests.support import dtuwec_files, uniform_field
 from tlac_core.config import BoxConfig, Case
 from tlac_core.control import dtuwec
 from tlac_core.control.baseline import BaselineController
@@ -34,12 +33,7 @@ CHANNELS = ("rotor_speed", "pitch", "power_electrical", "generator_torque_refere
 
 @pytest.fixture(scope="module")
 def files():
-    try:
-        return dtuwec.find_dtuwec()
-    except dtuwec.DtuwecUnavailable as exc:
-        if os.environ.get("TLAC_REQUIRE_DTUWEC") == "1":
-            pytest.fail(f"TLAC_REQUIRE_DTUWEC=1 but {exc}")
-        pytest.skip(str(exc))
+    return dtuwec_files()
 
 
 def _both(files, field, speeds, start_speeds, duration):
