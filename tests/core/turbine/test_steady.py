@@ -1,5 +1,6 @@
 """Steady aerodynamics of the DTU 10 MW model against the published headline figures."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -30,12 +31,19 @@ TABLE_3_5 = np.array([
 
 def test_operating_curve_against_the_published_table(model, schedule):
     """Aerodynamic power within 2.5 % and C_T within 3 % of Bak et al. 2013 table 3.5 at every
-    wind speed 4-25 m/s; Cp = P / (0.5 rho A U^3) of the table at 8 m/s (0.476) within 0.005."""
+    wind speed 4-25 m/s; Cp = P / (0.5 rho A U^3) of the table at 8 m/s (0.476) within 0.005.
+
+    The table's steady states track the optimal tip-speed ratio below rated (HAWCStab2), so the
+    plant is compared at the same law: K = 0.5 rho pi R^5 Cp / lambda^3 from the published
+    Cp max 0.476 at lambda 7.5, not the controller's shaft gain (the DTUWEC's K / 0.94 runs the
+    rotor at a lower tip-speed ratio, as in the HAWC2 chain)."""
     u, p_kw, ct = TABLE_3_5.T
-    op = operating_points(model, schedule, u)
+    radius = model.el.tip_radius
+    k_published = 0.5 * 1.225 * math.pi * radius**5 * 0.476 / 7.5**3
+    op = operating_points(model, dataclasses.replace(schedule, optimal_gain=k_published), u)
     np.testing.assert_allclose(op.power_aero, p_kw * 1e3, rtol=0.025)
     np.testing.assert_allclose(op.ct, ct, rtol=0.03)
-    area = math.pi * model.el.tip_radius**2
+    area = math.pi * radius**2
     cp_table = p_kw * 1e3 / (0.5 * 1.225 * area * u**3)
     assert cp_table[4] == pytest.approx(0.476, abs=5e-4)
     assert op.cp[4] == pytest.approx(cp_table[4], abs=0.005)
