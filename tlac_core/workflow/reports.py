@@ -88,9 +88,11 @@ def _energy(baseline: RunData, runs: RunData, turbine_class: str) -> dict:
     return {"ntm": by["ntm"], "etm": by["etm"], "aep": _num(aep.loss_percent)}, aep
 
 
-def _fraction(change, ceiling):
-    """TLAC's change as a fraction of the ceiling's (None unless the ceiling lowers the load)."""
-    if change is None or ceiling is None or ceiling >= 0:
+def _fraction(change, ceiling, lowers: bool = True):
+    """TLAC's change as a fraction of the ceiling's (None unless the ceiling lowers the load:
+    ``lowers``, its interval below 0; a ceiling change indistinguishable from 0 would make any
+    fraction meaningless)."""
+    if change is None or ceiling is None or ceiling >= 0 or not lowers:
         return None
     return change / ceiling
 
@@ -153,16 +155,20 @@ def tlac_report(baseline: RunData, tlac: RunData, turbine_class: str = "I", repl
         "aep_coverage": {"bins_m_s": [[_num(r.bin_lo), _num(r.bin_hi)] for r in aep.table.itertuples()],
                          "distribution": f"Rayleigh, V_ave = {aep.v_ave:g} m/s (turbine class {turbine_class})",
                          "cases": "NTM (DLC 1.2) only; the ETM loss is reported apart, unweighted"},
-        "ceiling_pct": None, "ceiling_per_dlc": None, "ceiling_fraction": None, "ceiling_energy_loss_pct": None,
-        "ceiling_del_change_pct": None,
+        "ceiling_pct": None, "ceiling_ci90_pct": None, "ceiling_per_dlc": None, "ceiling_fraction": None,
+        "ceiling_energy_loss_pct": None, "ceiling_del_change_pct": None,
     }
     if ceiling is not None:
         ec = extremes(ceiling)
-        cv = evaluate_loads(eb, ec, probabilities, distribution=distribution, n_boot=0)
+        cv = evaluate_loads(eb, ec, probabilities, distribution=distribution, n_boot=n_boot, seed=seed,
+                            confidence=confidence)
         cfit = {s: {c: e.fitted for c, e in by.items()} for s, by in cv.items()}
         out["ceiling_pct"] = _nested(cfit["pooled"], _pct)
+        out["ceiling_ci90_pct"] = _nested(cfit["pooled"], _ci)
         out["ceiling_per_dlc"] = {s: _nested(cfit[s], _pct) for s in dlcs if s in cfit}
-        out["ceiling_fraction"] = {k: {p: _fraction(v, out["ceiling_pct"].get(k, {}).get(p)) for p, v in by.items()}
+        lowers = _nested(cfit["pooled"], lambda ch, k: bool(ch.excludes_zero[k] and ch.change_pct[k] < 0))
+        out["ceiling_fraction"] = {k: {p: _fraction(v, out["ceiling_pct"].get(k, {}).get(p),
+                                                    lowers.get(k, {}).get(p, False)) for p, v in by.items()}
                                    for k, by in load.items()}
         out["ceiling_energy_loss_pct"] = _energy(baseline, ceiling, turbine_class)[0]
         cfat = del_change(baseline, ceiling, turbine_class, n_boot=0)

@@ -184,6 +184,17 @@ def test_threshold_runs_get_a_box_long_enough_for_16_m_per_s():
     assert longer.controller == fixed.controller and longer.estimator == fixed.estimator
 
 
+def test_no_fraction_of_a_ceiling_that_does_not_lower_the_load():
+    # the ceiling is the baseline's turbulence with other noise: its change has an interval
+    # around 0, so TLAC's change as a fraction of it would be noise divided by noise
+    rep = tlac_report(_runs(2), _runs(2, scale=0.9), n_boot=40, distribution="gumbel", ceiling=_runs(3))
+    for load, by in rep["ceiling_ci90_pct"].items():
+        for p, (lo, hi) in by.items():
+            if lo <= 0.0 <= hi:
+                assert rep["ceiling_fraction"][load][p] is None
+    assert any(lo <= 0.0 <= hi for by in rep["ceiling_ci90_pct"].values() for lo, hi in by.values())
+
+
 def test_report_intervals_bracket_the_change_when_the_turbulence_differs():
     # baseline and TLAC with different noise: intervals of finite width around each change
     rep = tlac_report(_runs(2), _runs(3, scale=0.95), n_boot=40, distribution="gumbel")
