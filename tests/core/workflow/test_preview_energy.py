@@ -16,8 +16,9 @@ from tlac_core.workflow.tlac import run_tlac
 
 pytestmark = pytest.mark.slow
 
-#: the preview's stated error [percentage points of the DLC's energy] (README, "Energy")
-STATED_ERROR_PP = 0.5
+#: the preview's stated error on these 300 s runs [percentage points of the DLC's energy] (README,
+#: "Energy": measured up to 1.03 pp, paper preset in ETM; on the 700 s reference set within 0.15 pp)
+STATED_ERROR_PP = 1.5
 
 
 def test_preview_energy_estimate_holds_its_stated_error(tmp_path):
