@@ -23,6 +23,7 @@ LAYERS = {
     "tlac_core.estimation": 2,
     "tlac_core.simulation": 3,
     "tlac_core.store": 4,
+    "tlac_core.io": 4,
     "tlac_core.analysis": 5,
     "tlac_core.workflow": 5.5,
     "tlac_core.cli": 6,
