@@ -183,7 +183,8 @@ def write_outb(time: np.ndarray, names, units, data: np.ndarray, *, file_id: int
     if file_id != 3:
         bad = [names[j] for j in range(n) if not np.all(np.isfinite(data[:, j]))]
         if bad:
-            raise ValueError(f"channel {bad[0]!r} has non-finite values: int16 packing needs finite data (use FileID 3)")
+            raise ValueError(f"channel {bad[0]!r} has non-finite values: int16 packing needs finite data "
+                             "(use FileID 3)")
         lo, hi = data.min(axis=0), data.max(axis=0)
         with np.errstate(divide="ignore"):
             scl = np.where(hi > lo, (_INT_MAX - _INT_MIN) / (hi - lo), 1.0).astype(np.float32)
