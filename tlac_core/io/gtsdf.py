@@ -31,7 +31,13 @@ def _h5py():
 
 
 def _text(v) -> str:
-    return v.decode("latin-1") if isinstance(v, bytes) else str(v)
+    """UTF-8 (what wetb and we write), else latin-1 (older files)."""
+    if not isinstance(v, bytes):
+        return str(v)
+    try:
+        return v.decode("utf-8")
+    except UnicodeDecodeError:
+        return v.decode("latin-1")
 
 
 def _strings(f, name: str, n: int, path) -> list[str]:

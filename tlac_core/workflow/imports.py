@@ -128,7 +128,8 @@ def channel_table(entry) -> list[tuple[str, str, str, str]]:
 def load_imported(store, keys: Sequence[str]) -> RunData:
     """Imported runs as RunData (one case per key; they must share one time grid). Case rows:
     model 'imported', dlc and label the import label, wind_speed the mean hub wind speed when a map
-    gave one (else NaN), transient 0."""
+    gave one (else NaN), seed the run's position in ``keys`` (each run its own bootstrap cluster),
+    transient 0."""
     entries, rows, units = [], [], {}
     for k in keys:
         e = store.get(k)
@@ -137,7 +138,7 @@ def load_imported(store, keys: Sequence[str]) -> RunData:
         entries.append(e.arrays)
         ws = float(np.mean(e["hub_wind_speed"])) if "hub_wind_speed" in e else math.nan
         label = e.meta.get("label") or Path(e.meta["source"]["file"]).name
-        rows.append({"model": "imported", "dlc": label, "wind_speed": ws, "seed": 0, "direction_deg": 0.0,
+        rows.append({"model": "imported", "dlc": label, "wind_speed": ws, "seed": len(rows), "direction_deg": 0.0,
                      "turbulence_class": "", "transient": 0.0, "label": label})
         units.update({n: tuple(v) for n, v in e.meta.get("units", {}).items()})
     try:

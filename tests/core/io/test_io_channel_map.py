@@ -22,7 +22,8 @@ def _ts(names, units, descs=None, n=4):
 
 
 @pytest.mark.parametrize(("unit", "si", "factor"), [
-    ("kN-m", "N m", 1e3), ("kN·m", "N m", 1e3), ("kNm", "N m", 1e3), ("MN-m", "N m", 1e6), ("rpm", "rad/s", math.pi / 30),
+    ("kN-m", "N m", 1e3), ("kN·m", "N m", 1e3), ("kNm", "N m", 1e3), ("MN-m", "N m", 1e6),
+    ("rpm", "rad/s", math.pi / 30),
     ("deg", "rad", math.pi / 180), ("kW", "W", 1e3), ("deg/s", "rad/s", math.pi / 180), ("m/s", "m/s", 1.0),
 ])
 def test_units(unit, si, factor):
