@@ -7,6 +7,9 @@
 #     them out (the DTUWEC tests then skip); otherwise TLAC_REQUIRE_DTUWEC=1 makes a skip a failure.
 #   - hipersim (DTU's Mann generator, the wind tests' oracle) without its dependencies: they pull
 #     GPL wetb, matplotlib, netCDF4...; what it imports (numpy, scipy, xarray, tqdm) is in [test]
+#   - wetb (DTU's HAWC2/gtsdf readers, the oracle of tlac_core/io) the same way, without its ~38
+#     dependencies (matplotlib, tables, paramiko...): its readers need only numpy, h5py, xarray, tqdm.
+#     GPL-3.0: a test-time oracle only, never imported by tlac_core (about 2 s and 44 MB)
 # Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -27,7 +30,7 @@ if [ "$extras" = test,dtuwec ]; then
   .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt --no-deps h2lib-tests
   export TLAC_REQUIRE_DTUWEC=1
 fi
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt hipersim
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt hipersim wetb
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback

@@ -29,7 +29,8 @@ LAYERS = {
     "tlac_core.cli": 6,
     "app": 7,
 }
-FORBIDDEN_IN_CORE = ("dash", "plotly", "flask")
+# wetb (GPL-3.0) and openfast_io are test-time oracles of tlac_core.io, never runtime dependencies
+FORBIDDEN_IN_CORE = ("dash", "plotly", "flask", "wetb", "openfast_io")
 
 
 def layer_of(module: str) -> int | None:
