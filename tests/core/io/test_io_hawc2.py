@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from io_helpers import gtsdf_test_file, hawc2io
 
-from tlac_core.io import parse_sel, read_gtsdf, read_result, write_gtsdf
+from tlac_core.io import ReadError, parse_sel, read_gtsdf, read_result, write_gtsdf
 
 wetb_gtsdf = pytest.importorskip("wetb.gtsdf", reason="wetb is the oracle: test.sh installs it")
 from wetb.hawc2.Hawc2io import ReadHawc2  # noqa: E402
@@ -65,3 +65,23 @@ def test_gtsdf_writer_read_by_wetb(tmp_path, dtype):
     tol = 0.0 if dtype == "float64" else 0.5 * step + 1e-12
     assert np.all(np.abs(dw - data)[ok] <= np.broadcast_to(tol, data.shape)[ok])
     np.testing.assert_array_equal(read_gtsdf(p.read_bytes()).data[ok], dw[ok])
+
+
+@pytest.mark.parametrize("number_width", [6, 7])  # 11.x and 12.x channel tables
+def test_full_width_fields_parse_in_both_layouts(number_width):
+    """A name filling its 31 columns and a unit filling its 11 come out whole in both layouts."""
+    text = hawc2io("Hawc2bin.sel").read_text(encoding="latin-1")
+    lines, h0 = text.splitlines(), parse_sel(text)
+    name, unit = "N" * 30 + "x", "kNm/rad^2.x"
+    h0["names"][1], h0["units"][1], h0["descriptions"][1] = name, unit, "a description"
+    for i in range(h0["channels"]):  # the whole table in the layout under test
+        lines[12 + i] = f"{i + 1:{number_width}d}      {h0['names'][i]:<31}{h0['units'][i]:<11}{h0['descriptions'][i]}"
+    h = parse_sel("\n".join(lines))
+    assert (h["names"][1], h["units"][1], h["descriptions"][1]) == (name, unit, "a description")
+
+
+def test_channel_numbers_must_count_up():
+    lines = hawc2io("Hawc2bin.sel").read_text(encoding="latin-1").splitlines()
+    lines[14] = lines[14].replace("     3  ", "     4  ", 1)
+    with pytest.raises(ReadError, match="channel line 15"):
+        parse_sel("\n".join(lines), "bad.sel")
