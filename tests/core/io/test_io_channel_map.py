@@ -117,3 +117,10 @@ def test_openfast_preset_physics_on_test2():
     np.testing.assert_allclose(arrays["rotor_speed"], col["RotSpeed"] * math.pi / 30, rtol=1e-12)
     np.testing.assert_allclose(arrays["power_electrical"], 1e3 * col["GenPwr"], rtol=1e-12)
     assert np.all((arrays["azimuth"] >= 0) & (arrays["azimuth"] < 2 * math.pi))
+
+
+def test_description_regex_sees_single_blanks():
+    """HAWC2 pads descriptions with runs of blanks; a map's regex is matched with single blanks."""
+    m = parse_channel_map('[channels.tower_base_fa]\nsource = "Mx"\nunit = "kNm"\ndescription = "nodenr: 1 coo"\n', "d")
+    ts = _ts(["Mx", "Mx"], ["kNm", "kNm"], ["MomentMx Mbdy:tower nodenr:   1 coo: tower", "nodenr:  20 coo: tower"])
+    assert apply_map(ts, m)[2]["tower_base_fa"]["columns"] == [1]

@@ -16,6 +16,8 @@ import rainflow
 from openfast_io.FAST_output_reader import FASTOutputFile
 
 from tlac_core.cli import main
+from tlac_core.cli.runs_io import resolve_key
+from tlac_core.schema import ConfigError
 from tlac_core.store import Store
 from tlac_core.workflow.imported_analysis import analyse_imported
 from tlac_core.workflow.imports import channel_table, import_files
@@ -81,36 +83,51 @@ def test_hawc2_names_kept_and_made_unique(tmp_path):
     assert e.meta["source"]["companions"].keys() == {"Hawc2bin.dat"}
 
 
+@pytest.mark.parametrize("source", [TEST2, hawc2io("Hawc2bin.sel")], ids=["openfast", "hawc2"])
 @pytest.mark.parametrize(("fmt", "args", "rel"), [
     ("csv", [], 1e-8), ("outb", [], None), ("outb", ["--file-id", "3"], 0.0), ("hdf5", [], None)])
-def test_round_trip(tmp_path, capsys, fmt, args, rel):
-    """Export an imported run and import the file again: the same channels, names and values
-    (int16 / uint16 packing within half a step of each channel's range)."""
+def test_round_trip(tmp_path, capsys, source, fmt, args, rel):
+    """Export an imported run and import the file again: the same channels in the same order, with
+    names, units and values (int16 / uint16 packing within half a step of each channel's range;
+    csv carries the stored array names)."""
     store_dir = str(tmp_path / "s")
-    key = _cli_json(capsys, "runs", "import", str(TEST2), "--cache-dir", store_dir)[0]["key"]
+    key = _cli_json(capsys, "runs", "import", str(source), "--cache-dir", store_dir)[0]["key"]
     out = tmp_path / "out"
-    written = _cli_json(capsys, "runs", "export", "--key", key[:10], "--format", fmt, "--output", str(out),
-                        "--cache-dir", store_dir, *args)
+    argv = ["runs", "export", "--key", key[:10], "--format", fmt, "--output", str(out), "--cache-dir", store_dir]
+    if source != TEST2 and args == ["--file-id", "3"]:  # HAWC2 names are longer than FileID 3's 10 characters
+        assert main(argv + args) == 2 and "--file-id" in capsys.readouterr().err
+        return
+    written = _cli_json(capsys, *argv, *args)
     src = Store(store_dir).get(key)
+    want = channel_table(src)
     if fmt == "csv":
         header = Path(written[0]["file"]).read_text().splitlines()[0].split(",")
         back = np.loadtxt(written[0]["file"], delimiter=",", skiprows=1)
-        names = header[1:]
-        values = {n: back[:, j + 1] for j, n in enumerate(names)}
+        assert header[1:] == [a for a, *_ in want]
+        got = [back[:, j + 1] for j in range(len(want))]
         t = back[:, 0]
     else:
         key2 = _cli_json(capsys, "runs", "import", written[0]["file"], "--cache-dir", store_dir)[0]["key"]
         e2 = Store(store_dir).get(key2)
-        values = {name: np.asarray(e2[a]) for a, name, *_ in channel_table(e2)}
-        names = list(values)
+        back = channel_table(e2)
+        assert [(n, u, d) for _, n, u, d in back] == [(n, u, d if fmt == "hdf5" else "") for _, n, u, d in want]
+        got = [np.asarray(e2[a]) for a, *_ in back]
         t = e2["time"]
-        assert {n: u for _, n, u, _ in channel_table(e2)} == {n: u for _, n, u, _ in channel_table(src)}
-    assert sorted(names) == sorted(n for _, n, *_ in channel_table(src))
     np.testing.assert_allclose(t, src["time"], rtol=1e-8)
-    for a, name, *_ in channel_table(src):
+    for (a, *_), y in zip(want, got, strict=True):
         x = np.asarray(src[a])
         tol = (rel * np.abs(x) + 1e-300) if rel is not None else 0.5 * (x.max() - x.min()) / 65534 + 1e-6 * np.abs(x)
-        assert np.all(np.abs(values[name] - x) <= tol), name
+        assert np.all(np.abs(y - x) <= tol), a
+
+
+def test_key_prefix_must_be_unique():
+    class Keys:
+        def keys(self):
+            return ["abcdef" + "0" * 58, "abcdef" + "1" * 58, "123456" + "0" * 58]
+
+    assert resolve_key(Keys(), "123456") == "123456" + "0" * 58
+    with pytest.raises(ConfigError, match="matches 2"):
+        resolve_key(Keys(), "abcdef")
 
 
 def test_export_key_errors(tmp_path, capsys):
