@@ -42,7 +42,8 @@ def write_entry(entry, out: Path, stem: str, fmt: str, file_id: int | None) -> P
     table = channel_table(entry)
     time = np.asarray(entry["time"], np.float64)
     data = np.column_stack([np.asarray(entry[a], np.float64) for a, *_ in table])
-    names = [t[1] for t in table]
+    # csv: the stored (unique, comma-free) array names; outb / hdf5: the original names
+    names = [t[0] if fmt == "csv" else t[1] for t in table]
     units = [t[2] for t in table]
     desc = entry.meta["source"]["description"] if is_imported(entry) else f"tlac run {entry.key}"
     if fmt == "csv":

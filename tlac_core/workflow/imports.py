@@ -110,18 +110,19 @@ def is_imported(entry) -> bool:
 
 
 def channel_table(entry) -> list[tuple[str, str, str, str]]:
-    """(array, name, unit, description) of every channel of a stored run except time; an imported
-    run's channels under their original names, a simulated one's under the stored names."""
+    """(array, name, unit, description) of every channel of a stored run except time: an imported
+    run's own channels in the file's column order under their original names, then the mapped
+    ones; a simulated run's channels under their stored names, sorted."""
     units = entry.meta.get("units", {})
-    orig = {c["array"]: c for c in entry.meta.get("channels", [])} if is_imported(entry) else {}
-    out = []
-    for a in sorted(k for k in entry.arrays if k != "time"):
-        if a in orig:
-            c = orig[a]
-            out.append((a, c["name"], c["unit"], c["description"]))
-        else:
-            u = units.get(a, ["", ""])
-            out.append((a, a, str(u[0]), str(u[1]) if len(u) > 1 else ""))
+    out, seen = [], {"time"}
+    if is_imported(entry):
+        for c in entry.meta.get("channels", []):
+            if c["array"] in entry.arrays:
+                out.append((c["array"], c["name"], c["unit"], c["description"]))
+                seen.add(c["array"])
+    for a in sorted(k for k in entry.arrays if k not in seen):
+        u = units.get(a, ["", ""])
+        out.append((a, a, str(u[0]), str(u[1]) if len(u) > 1 else ""))
     return out
 
 
