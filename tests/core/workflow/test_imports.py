@@ -17,6 +17,7 @@ from openfast_io.FAST_output_reader import FASTOutputFile
 
 from tlac_core.cli import main
 from tlac_core.cli.runs_io import resolve_key
+from tlac_core.io import read_result
 from tlac_core.schema import ConfigError
 from tlac_core.store import Store
 from tlac_core.workflow.imported_analysis import analyse_imported
@@ -91,7 +92,8 @@ def test_round_trip(tmp_path, capsys, source, fmt, args, rel):
     names, units and values (int16 / uint16 packing within half a step of each channel's range;
     csv carries the stored array names)."""
     store_dir = str(tmp_path / "s")
-    key = _cli_json(capsys, "runs", "import", str(source), "--cache-dir", store_dir)[0]["key"]
+    mapping = ["--channel-map", "openfast"] if source == TEST2 else []
+    key = _cli_json(capsys, "runs", "import", str(source), "--cache-dir", store_dir, *mapping)[0]["key"]
     out = tmp_path / "out"
     argv = ["runs", "export", "--key", key[:10], "--format", fmt, "--output", str(out), "--cache-dir", store_dir]
     if source != TEST2 and args == ["--file-id", "3"]:  # HAWC2 names are longer than FileID 3's 10 characters
@@ -100,6 +102,8 @@ def test_round_trip(tmp_path, capsys, source, fmt, args, rel):
     written = _cli_json(capsys, *argv, *args)
     src = Store(store_dir).get(key)
     want = channel_table(src)
+    file_names = read_result(source).series.names  # the tool's own names, then the mapped tlac channels
+    assert len(want) == len(src.arrays) - 1 and [n for _, n, *_ in want[:len(file_names)]] == file_names
     if fmt == "csv":
         header = Path(written[0]["file"]).read_text().splitlines()[0].split(",")
         back = np.loadtxt(written[0]["file"], delimiter=",", skiprows=1)
