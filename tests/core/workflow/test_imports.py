@@ -84,26 +84,27 @@ def test_hawc2_names_kept_and_made_unique(tmp_path):
     assert e.meta["source"]["companions"].keys() == {"Hawc2bin.dat"}
 
 
-@pytest.mark.parametrize("source", [TEST2, hawc2io("Hawc2bin.sel")], ids=["openfast", "hawc2"])
+@pytest.mark.parametrize(("source", "mapping"), [
+    (TEST2, ["--channel-map", "openfast"]), (TEST2, []), (hawc2io("Hawc2bin.sel"), [])],
+    ids=["openfast-mapped", "openfast", "hawc2"])
 @pytest.mark.parametrize(("fmt", "args", "rel"), [
     ("csv", [], 1e-8), ("outb", [], None), ("outb", ["--file-id", "3"], 0.0), ("hdf5", [], None)])
-def test_round_trip(tmp_path, capsys, source, fmt, args, rel):
+def test_round_trip(tmp_path, capsys, source, mapping, fmt, args, rel):
     """Export an imported run and import the file again: the same channels in the same order, with
     names, units and values (int16 / uint16 packing within half a step of each channel's range;
     csv carries the stored array names)."""
     store_dir = str(tmp_path / "s")
-    mapping = ["--channel-map", "openfast"] if source == TEST2 else []
     key = _cli_json(capsys, "runs", "import", str(source), "--cache-dir", store_dir, *mapping)[0]["key"]
     out = tmp_path / "out"
     argv = ["runs", "export", "--key", key[:10], "--format", fmt, "--output", str(out), "--cache-dir", store_dir]
-    if source != TEST2 and args == ["--file-id", "3"]:  # HAWC2 names are longer than FileID 3's 10 characters
-        assert main(argv + args) == 2 and "--file-id" in capsys.readouterr().err
-        return
-    written = _cli_json(capsys, *argv, *args)
     src = Store(store_dir).get(key)
     want = channel_table(src)
     file_names = read_result(source).series.names  # the tool's own names, then the mapped tlac channels
     assert len(want) == len(src.arrays) - 1 and [n for _, n, *_ in want[:len(file_names)]] == file_names
+    if args == ["--file-id", "3"] and max(len(n) for _, n, *_ in want) > 10:  # FileID 3 holds 10 characters
+        assert main(argv + args) == 2 and "--file-id" in capsys.readouterr().err
+        return
+    written = _cli_json(capsys, *argv, *args)
     if fmt == "csv":
         header = Path(written[0]["file"]).read_text().splitlines()[0].split(",")
         back = np.loadtxt(written[0]["file"], delimiter=",", skiprows=1)
