@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from io_helpers import FIXTURES, hawc2io
 
 from tlac_core.cli import main
-from tlac_core.io import ReadError, read_gtsdf, read_hawc2, read_outb, write_gtsdf, write_outb
+from tlac_core.io import ReadError, read_gtsdf, read_hawc2, read_out, read_outb, write_gtsdf, write_outb
 from tlac_core.store import Store
 
 
@@ -153,6 +153,13 @@ def test_fuzz_outb(data, file_id):
 def test_fuzz_hawc2(data):
     sel = _mutate(data, _small_sel().encode("latin-1")).decode("latin-1")
     _only_read_errors(read_hawc2, sel, _mutate(data, b"\1\0" * 280), "fuzz.sel")
+
+
+@_FUZZ
+@given(st.data())
+def test_fuzz_out_ascii(data):
+    text = (FIXTURES / "AOC_WSt.out").read_bytes()[:3000]
+    _only_read_errors(read_out, _mutate(data, text).decode("latin-1"), "fuzz.out")
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

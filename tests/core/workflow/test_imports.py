@@ -112,6 +112,11 @@ def test_round_trip(tmp_path, capsys, source, mapping, fmt, args, rel):
         got = [back[:, j + 1] for j in range(len(want))]
         t = back[:, 0]
     else:
+        if fmt == "outb":  # what pyDatView / pCrunch users read it with
+            assert FASTOutputFile(written[0]["file"]).info["attribute_names"][1:] == [n for _, n, *_ in want]
+        else:
+            wetb_gtsdf = pytest.importorskip("wetb.gtsdf")
+            assert wetb_gtsdf.load(written[0]["file"])[2]["attribute_names"] == [n for _, n, *_ in want]
         key2 = _cli_json(capsys, "runs", "import", written[0]["file"], "--cache-dir", store_dir)[0]["key"]
         e2 = Store(store_dir).get(key2)
         back = channel_table(e2)
