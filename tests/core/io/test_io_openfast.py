@@ -93,3 +93,28 @@ def test_long_names_need_file_id_4():
         write_outb(t, ["blade_root_moop_1", *names[1:]], units, data, file_id=3)
     ts = read_outb(write_outb(t, ["blade_root_moop_1", *names[1:]], units, data, file_id=4))
     assert ts.names[0] == "blade_root_moop_1"
+
+
+def test_file_id_1_with_packed_time_matches_openfast_io(tmp_path):
+    """FileID 1 (int16 data and an int32 packed time column), assembled field by field from the
+    layout in WrBinFAST, read by both readers."""
+    nt, n = 50, 2
+    rng = np.random.default_rng(1)
+    t = np.sort(rng.uniform(0, 5, nt))
+    t_scl, t_off = 1e4, -5.0
+    packed_t = np.rint(t * t_scl + t_off).astype("<i4")
+    scl, off = np.array([100.0, 3.0], "<f4"), np.array([-20.0, 7.0], "<f4")
+    packed = rng.integers(-32768, 32767, (nt, n)).astype("<i2")
+    desc = b"made by hand"
+    names = b"".join(s.ljust(10).encode() for s in ("Time", "X", "Y"))
+    units = b"".join(s.ljust(10).encode() for s in ("(s)", "(m)", "(kN)"))
+    blob = b"".join([np.int16(1).tobytes(), np.int32(n).tobytes(), np.int32(nt).tobytes(),
+                     np.array([t_scl, t_off], "<f8").tobytes(), scl.tobytes(), off.tobytes(),
+                     np.int32(len(desc)).tobytes(), desc, names, units, packed_t.tobytes(), packed.tobytes()])
+    p = tmp_path / "id1.outb"
+    p.write_bytes(blob)
+    ours, theirs = read_outb(blob), FASTOutputFile(str(p))
+    assert ours.fmt == "openfast-outb-1" and ours.names == ["X", "Y"] and ours.units == ["m", "kN"]
+    np.testing.assert_array_equal(ours.time, theirs.data[:, 0])
+    np.testing.assert_array_equal(ours.data, theirs.data[:, 1:])
+    np.testing.assert_allclose(ours.data, (packed - off.astype(float)) / scl.astype(float))
