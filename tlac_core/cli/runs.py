@@ -34,6 +34,15 @@ def add_parser(subparsers) -> None:
     add_cache_dir(imp)
     imp.add_argument("--json", action="store_true", help="print the imported runs as JSON")
     imp.set_defaults(func=run_import)
+    sta = sub.add_parser("stats", help="load statistics of imported runs: extremes, DELs, energy",
+                         description="Per imported run (mapped channels only): the largest tower-base and "
+                         "blade-root moments over its segments, 1 Hz DELs (tower m=4, blade m=10), energy and "
+                         "mean electrical power.")
+    sta.add_argument("--key", action="append", required=True, help="an imported run's key or unique prefix")
+    sta.add_argument("--segment-length", default="100", help="segment length [s] (default 100)")
+    add_cache_dir(sta)
+    sta.add_argument("--json", action="store_true", help="print the rows as JSON")
+    sta.set_defaults(func=run_stats)
     exp = sub.add_parser("export", help="write stored runs (a case set, or --key) one file per run",
                          description="One file per case, named by the case label (--key: by the imported "
                          "file's name, else the key): csv (a time_s column and every stored channel under its "
@@ -161,4 +170,17 @@ def run_import(args) -> int:
         r = plan.row(key)
         print(f"{key[:12]}  {'imported' if added else 'already stored'}  {r['source']}  {r['format']}  "
               f"{r['channels']} channels  {r['duration_s']:g} s  dt {r['dt_s']:g} s")
+    return 0
+
+
+def run_stats(args) -> int:
+    from tlac_core.cli._common import number
+    from tlac_core.cli.runs_io import imported_stats
+
+    rows = imported_stats(open_store(args), args.key, number("--segment-length", args.segment_length, lo=0.0))
+    if args.json:
+        print_json(rows)
+        return 0
+    cols = list(rows[0])
+    print_table([{c: (f"{r[c]:.4g}" if isinstance(r[c], float) else r[c]) for c in cols} for r in rows], cols)
     return 0

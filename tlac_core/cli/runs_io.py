@@ -10,7 +10,7 @@ from tlac_core.cli._common import open_store
 from tlac_core.cli._output import print_json
 from tlac_core.schema import ConfigError
 
-__all__ = ["export_keys", "write_entry", "resolve_key"]
+__all__ = ["export_keys", "write_entry", "resolve_key", "imported_stats"]
 
 _MIN_PREFIX = 6
 
@@ -103,3 +103,25 @@ def export_keys(args) -> int:
     else:
         print(f"wrote {len(written)} file(s) to {out}")
     return 0
+
+
+def imported_stats(store, keys, segment_length: float) -> list[dict]:
+    """One row per imported run: label, key, duration [s], the largest segment maxima [N m], 1 Hz
+    DELs [N m] and energy [J] / mean power [W] where the mapped channels allow (NaN otherwise)."""
+    from tlac_core.workflow.imported_analysis import analyse_imported
+
+    full = [resolve_key(store, k) for k in keys]
+    a = analyse_imported(store, full, segment_length, n_boot=0)
+    rows = []
+    for i, key in enumerate(full):
+        seg = a.segments[a.segments["case"] == i]
+        row = {"key": key[:12], "label": a.runs.cases["label"].iloc[i], "duration_s": float(a.dels["duration"].iloc[i])}
+        for col in ("tower_base_fa_max", "blade_root_moop_max"):
+            row[col + "_Nm"] = float(seg[col].max()) if col in seg else float("nan")
+        for name in ("tower_fa", "blade_flap"):
+            row[f"del_{name}_Nm"] = float(a.dels[name].iloc[i]) if name in a.dels else float("nan")
+        e = a.energy
+        row["energy_J"] = float(e["energy"].iloc[i]) if e is not None else float("nan")
+        row["power_mean_W"] = float(e["power_mean"].iloc[i]) if e is not None else float("nan")
+        rows.append(row)
+    return rows

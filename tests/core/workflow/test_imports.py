@@ -169,3 +169,16 @@ def test_analyses_on_an_imported_run(tmp_path):
     assert set(a.curves) == {"tower_base_fa", "blade_root_moop"}
     assert a.curves["tower_base_fa"].values[0] == pytest.approx(a.segments["tower_base_fa_max"].max())
     assert math.isclose(a.runs.cases["wind_speed"].iloc[0], col["WindVxi"].mean(), rel_tol=1e-12)
+
+
+def test_stats_command(tmp_path, capsys):
+    """`tlac runs stats` on an imported run: the largest tower-base moment and the energy against
+    openfast-io's columns."""
+    store_dir = str(tmp_path / "s")
+    key = _cli_json(capsys, "runs", "import", str(TEST2), "--channel-map", "openfast", "--cache-dir", store_dir)[0]
+    row, = _cli_json(capsys, "runs", "stats", "--key", key["key"][:8], "--cache-dir", store_dir)
+    col = _openfast_columns(TEST2)
+    assert row["tower_base_fa_max_Nm"] == pytest.approx(1e3 * col["TwrBsMyt"][:6000].max(), rel=1e-12)
+    assert row["energy_J"] == pytest.approx(np.trapezoid(1e3 * col["GenPwr"], col["Time"]), rel=1e-12)
+    assert row["del_tower_fa_Nm"] > 0 and row["duration_s"] == pytest.approx(600.0, abs=1e-4)
+    assert main(["runs", "stats", "--key", key["key"], "--segment-length", "-1", "--cache-dir", store_dir]) == 2
