@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from tlac_core.analysis.runs import RunData
 from tlac_core.io import ChannelMap, SourceFile, apply_map, load_channel_map, read_result
 from tlac_core.schema import ConfigError
 
@@ -126,11 +125,13 @@ def channel_table(entry) -> list[tuple[str, str, str, str]]:
     return out
 
 
-def load_imported(store, keys: Sequence[str]) -> RunData:
+def load_imported(store, keys: Sequence[str]):
     """Imported runs as RunData (one case per key; they must share one time grid). Case rows:
     model 'imported', dlc and label the import label, wind_speed the mean hub wind speed when a map
     gave one (else NaN), seed the run's position in ``keys`` (each run its own bootstrap cluster),
-    transient 0."""
+    transient 0. Returns a :class:`~tlac_core.analysis.runs.RunData`."""
+    from tlac_core.analysis.runs import RunData  # here: `tlac runs import` need not load the analysis package
+
     entries, rows, units = [], [], {}
     for k in keys:
         e = store.get(k)
