@@ -23,12 +23,14 @@ LAYERS = {
     "tlac_core.estimation": 2,
     "tlac_core.simulation": 3,
     "tlac_core.store": 4,
+    "tlac_core.io": 4,
     "tlac_core.analysis": 5,
     "tlac_core.workflow": 5.5,
     "tlac_core.cli": 6,
     "app": 7,
 }
-FORBIDDEN_IN_CORE = ("dash", "plotly", "flask")
+# wetb (GPL-3.0) and openfast_io are test-time oracles of tlac_core.io, never runtime dependencies
+FORBIDDEN_IN_CORE = ("dash", "plotly", "flask", "wetb", "openfast_io")
 
 
 def layer_of(module: str) -> int | None:
