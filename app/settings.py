@@ -31,9 +31,9 @@ import ipaddress
 import os
 from pathlib import Path
 
-#: Worker processes of a closed-loop job: two cores are enough for the reference set in about
-#: half the time of one (the first-use build of the baseline stays within a minute).
-DEFAULT_JOB_WORKERS = max(1, min(2, os.cpu_count() or 1))
+#: Worker processes of a closed-loop job: the machine's cores (as ``tlac simulate``), capped at 64.
+DEFAULT_JOB_WORKERS = max(1, min(64, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                                 else os.cpu_count() or 1))
 
 __all__ = ["AppSettings", "SettingsError", "is_loopback", "UPLOAD_MAX_BYTES"]
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 
 from tlac_core.paths import resolve_cache_dir
@@ -18,6 +19,67 @@ def add_cache_dir(p) -> None:
 def add_machine_args(p) -> None:
     p.add_argument("--turbine", default=None, help="turbine definition TOML (default: the packaged DTU 10 MW)")
     p.add_argument("--controller-file", default=None, help="baseline controller constants TOML (default: DTUWEC)")
+
+
+EXECUTORS = ("local", "process", "dask")
+
+
+def default_workers() -> int:
+    """The cores this process may use (its CPU affinity, else the CPU count)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def add_executor_args(p, dask: bool = False) -> None:
+    kinds = "local (this process, for debugging), process (a pool, the default)" + (" or dask" if dask else "")
+    p.add_argument("--executor", default="process", help=kinds)
+    p.add_argument("--workers", default=None, help="worker processes of the pool (default: the machine's cores)")
+    if dask:
+        p.add_argument("--dask-scheduler", default=None, help="address of a running Dask scheduler (default: a "
+                       "LocalCluster on 127.0.0.1)")
+
+
+def executor_from_args(args):
+    """:func:`make_executor` for the ``--executor``/``--workers`` options (checked first)."""
+    workers = None if args.workers is None else number("--workers", args.workers, int, 1, 256)
+    allowed = EXECUTORS if hasattr(args, "dask_scheduler") else EXECUTORS[:2]
+    if args.executor not in allowed:
+        raise ConfigError("--executor", args.executor, f"one of {', '.join(allowed)}")
+    return make_executor(args.executor, workers, getattr(args, "dask_scheduler", None))
+
+
+@contextlib.contextmanager
+def make_executor(kind: str, workers: int | None, scheduler: str | None = None):
+    """An executor for ``kind`` (None for local, or for a pool of one worker: the same numbers,
+    without a process start), shut down on exit. The runner cuts a set into the same batches on
+    every executor, so the results do not depend on it."""
+    if kind not in EXECUTORS:
+        raise ConfigError("--executor", kind, f"one of {', '.join(EXECUTORS)}")
+    n = workers or default_workers()
+    if kind == "local" or (kind == "process" and n == 1):
+        yield None
+        return
+    if kind == "process":
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as ex:
+            yield ex
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("--executor", kind, "local or process (install the dask extra for dask: "
+                          "pip install 'tlac[dask]')") from None
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client.get_executor()
+        return
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client.get_executor()
 
 
 def open_store(args):

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import sys
 
-from tlac_core.cli._common import add_cache_dir, add_machine_args, open_store, progress_bar
+from tlac_core.cli._common import (
+    add_cache_dir,
+    add_executor_args,
+    add_machine_args,
+    executor_from_args,
+    open_store,
+    progress_bar,
+)
 from tlac_core.cli._output import print_json
 from tlac_core.cli._tlac import add_preset_args, add_threshold_args
 
@@ -25,6 +32,7 @@ def add_parser(subparsers) -> None:
                            "of the set per p_lim, band and strategy, then cached)")
             r.add_argument("--n-boot", default="200", help="bootstrap resamples of the intervals (default 200)")
         r.add_argument("--json", action="store_true", help="print one JSON object")
+        add_executor_args(r)
         add_cache_dir(r)
         add_machine_args(r)
         r.set_defaults(func=run_estimation if name == "estimation" else run_tlac_report)
@@ -37,10 +45,11 @@ def run_estimation(args) -> int:
     from tlac_core.workflow.reports import estimation_report
     from tlac_core.workflow.runs import ensure_runs
 
+    pool = executor_from_args(args)  # its options are checked first
     cases = resolve_case_set(args.case_set).cases()
     store = open_store(args)
-    with progress_bar(len(cases), "baseline runs", sys.stderr.isatty()) as update:
-        runs, _ = ensure_runs(store, baseline_setup(args), cases, progress=update)
+    with pool as ex, progress_bar(len(cases), "baseline runs", sys.stderr.isatty()) as update:
+        runs, _ = ensure_runs(store, baseline_setup(args), cases, progress=update, executor=ex)
     rep = estimation_report(runs)
     if args.json:
         print_json(rep)
@@ -64,13 +73,14 @@ def run_tlac_report(args) -> int:
     from tlac_core.workflow.reports import tlac_report
     from tlac_core.workflow.tlac import run_tlac
 
+    pool = executor_from_args(args)  # its options are checked first
     params = load_params(args.params, args.preset)
     n_boot = number("--n-boot", args.n_boot, int, 0, 10000)
     cases = resolve_case_set(args.case_set).cases()
     store = open_store(args)
-    with progress_bar(len(cases), "runs", sys.stderr.isatty()) as update:
-        run = run_tlac(store, params, cases, baseline_setup(args), progress=update, thresholds=args.thresholds,
-                       ceiling=not args.no_ceiling)
+    with pool as ex, progress_bar(len(cases), "runs", sys.stderr.isatty()) as update:
+        run = run_tlac(store, params, cases, baseline_setup(args), executor=ex, progress=update,
+                       thresholds=args.thresholds, ceiling=not args.no_ceiling)
     rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s, ceiling=run.ceiling,
                       threshold_mode=run.threshold_mode, threshold_seeds=run.threshold_seeds,
                       evaluation_seeds=run.evaluation_seeds, n_boot=n_boot)

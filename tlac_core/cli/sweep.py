@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from tlac_core.cli._common import add_cache_dir, open_store, progress_bar
+from tlac_core.cli._common import add_cache_dir, add_executor_args, executor_from_args, open_store, progress_bar
 from tlac_core.cli._output import print_json
 from tlac_core.cli._tlac import add_preset_args, add_threshold_args
 
@@ -19,6 +19,7 @@ def add_parser(subparsers) -> None:
     add_threshold_args(p)
     p.add_argument("--no-ceiling", action="store_true", help="skip the actuator ceiling")
     p.add_argument("--n-boot", default="200", help="bootstrap resamples of the intervals (default 200)")
+    add_executor_args(p)
     add_cache_dir(p)
     p.set_defaults(func=run)
 
@@ -30,12 +31,14 @@ def run(args) -> int:
     from tlac_core.simulation.cases import resolve_case_set
     from tlac_core.workflow.sweep import load_grid, sweep
 
+    pool = executor_from_args(args)  # its options are checked first
     grid = load_grid(args.grid, preset(args.preset))
     n_boot = number("--n-boot", args.n_boot, int, 0, 10000)
     cases = resolve_case_set(args.case_set).cases()
     store = open_store(args)
-    with progress_bar(len(grid), "parameter sets", sys.stderr.isatty()) as update:
-        table = sweep(store, grid, cases, baseline_setup(args), progress=update, thresholds=args.thresholds,
+    with pool as ex, progress_bar(len(grid), "parameter sets", sys.stderr.isatty()) as update:
+        table = sweep(store, grid, cases, baseline_setup(args), executor=ex, progress=update,
+                      thresholds=args.thresholds,
                       ceiling=not args.no_ceiling, n_boot=n_boot)
     if args.json:
         print_json(table.to_dict(orient="records"))

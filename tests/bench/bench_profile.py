@@ -1,0 +1,95 @@
+"""Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC.
+
+Every callable the time loop uses is wrapped with a CPU-time accumulator (``time.thread_time``:
+this thread's CPU seconds, so other processes on a shared machine distort it less than wall time;
+about 1 us per call, against a step of about a millisecond) and the loop runs 120 s of the 18 first cases of the
+reference set (a step costs the same whatever the duration). Categories per step: physics kernels
+(derivatives, element positions, channels, pitch servo, limits), wind sampling, each stage,
+the recorder (``Recorder.add``; the ``np.stack`` of its inputs is counted in the remainder), and
+the rest of ``simulate`` (RK4 state arithmetic, signal-dict updates, the stack): "RK4 and
+bookkeeping". Boxes come from ``$TLAC_CACHE_DIR`` (built on first use, not timed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from tlac_core.control.tlac import ThresholdTable, TlacParams
+from tlac_core.paths import resolve_cache_dir
+from tlac_core.simulation import engine
+from tlac_core.simulation.cases import reference_set
+from tlac_core.simulation.initial import initial_conditions
+from tlac_core.simulation.setup import default_setup
+from tlac_core.simulation.tlac_setup import TlacSetup
+from tlac_core.wind.field import WindField
+
+DURATION = 120.0
+N_CASES = 18
+
+
+def _timed(acc: dict, key: str, fn):
+    def wrapper(*a, **k):
+        t0 = time.thread_time()
+        try:
+            return fn(*a, **k)
+        finally:
+            acc[key] = acc.get(key, 0.0) + time.thread_time() - t0
+    return wrapper
+
+
+def _tlac_setup(setup):
+    # thresholds of the order the reference set gives (1/s); only the cost of the step matters here
+    thr = ThresholdTable(wind_speeds=(8.0, 12.0, 16.0), mean=(0.02,) * 3, std=(0.01,) * 3,
+                         long_mean=(0.02,) * 3, long_std=(0.01,) * 3)
+    base = {f.name: getattr(setup, f.name) for f in dataclasses.fields(type(setup))}
+    return TlacSetup(**base, tlac=TlacParams(), thresholds=thr, cutoff=0.05)
+
+
+def profile(setup, cases, cache) -> dict:
+    """Seconds per category for one simulate() call on ``cases``."""
+    acc: dict[str, float] = {}
+    model = setup.model()
+    field = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
+                                setup.turbine.rotor_diameter)
+    x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
+    stages = setup.stages(model, cases, cache)
+    for name in ("derivatives", "element_positions", "channels", "pitch_acceleration", "enforce_limits"):
+        setattr(model, name, _timed(acc, "physics kernels", getattr(model, name)))
+    field.sample = _timed(acc, "wind sampling", field.sample)
+    for s in stages:
+        s.step = _timed(acc, f"stage {type(s).__name__}", s.step)
+    original_add = engine.Recorder.add
+    engine.Recorder.add = _timed(acc, "recorder", original_add)
+    try:
+        t0, w0 = time.thread_time(), time.perf_counter()
+        res = engine.simulate(model, field, stages, setup.sim, DURATION, x0, q0)
+        total, wall = time.thread_time() - t0, time.perf_counter() - w0
+    finally:
+        engine.Recorder.add = original_add
+    acc["RK4 and bookkeeping"] = total - sum(acc.values())
+    acc["total"] = total
+    acc["wall"] = wall
+    assert np.all(np.isfinite(res.channels["rotor_speed"]))
+    return acc
+
+
+def main() -> dict:
+    setup = default_setup()
+    cases = [dataclasses.replace(c, duration=DURATION) for c in reference_set().cases()[:N_CASES]]
+    cache = resolve_cache_dir(None)
+    n_steps = round(DURATION / setup.sim.dt)
+    out = {}
+    for label, s in (("baseline", setup), ("tlac", _tlac_setup(setup))):
+        profile(s, cases[:1], cache)  # warm: numba loads, tables
+        acc = profile(s, cases, cache)
+        print(f"{label}: {N_CASES} cases x {DURATION:g} s, dt {setup.sim.dt:g} s, {n_steps} steps, "
+              f"{acc['total']:.2f} CPU-s ({1e3 * acc['total'] / n_steps:.3f} ms per step of the batch; "
+              f"{acc['wall']:.2f} s wall)")
+        for k, v in sorted(acc.items(), key=lambda kv: -kv[1]):
+            if k not in ("total", "wall"):
+                print(f"  {k:28s} {1e6 * v / n_steps:8.0f} us/step CPU {100 * v / acc['total']:5.1f} %")
+        out[label] = {k: v / n_steps for k, v in acc.items()}
+    return out
