@@ -15,15 +15,12 @@ RUN_COMMANDS = (["simulate"], ["report", "estimation"], ["report", "tlac"], ["sw
 
 
 @pytest.mark.parametrize("argv", RUN_COMMANDS, ids=lambda a: " ".join(a[:2]))
-def test_run_commands_default_to_a_pool_of_every_core(argv):
+def test_run_commands_default_to_a_pool_of_every_core(argv, monkeypatch):
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)  # a 3-core machine
     args = build_parser().parse_args(argv)
     assert args.executor == "process" and args.workers is None
     with executor_from_args(args) as ex:
-        if len(os.sched_getaffinity(0)) == 1:
-            assert ex is None  # one core: no pool to start
-        else:
-            assert isinstance(ex, ProcessPoolExecutor)
-            assert ex._max_workers == len(os.sched_getaffinity(0))
+        assert isinstance(ex, ProcessPoolExecutor) and ex._max_workers == 3
 
 
 def test_local_and_explicit_workers():
