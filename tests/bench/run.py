@@ -24,6 +24,7 @@ def available() -> list[str]:
 def run_one(name: str) -> dict:
     spec = importlib.util.spec_from_file_location(f"bench_{name}", HERE / f"bench_{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # so that its functions pickle by name for a spawned pool
     spec.loader.exec_module(module)
     return module.main()
 
