@@ -56,6 +56,11 @@ class Setup:
     # --- DTUWEC oracle hook (tlac_core/control/dtuwec.py, extra "dtuwec"): "dtuwec" runs DTU's
     # compiled controller in place of the baseline; it has no power set-point input (no derating)
     controller_stage: str = "baseline"
+    #: run the compiled estimator and baseline stages (tlac_core/estimation/compiled.py,
+    #: tlac_core/control/compiled.py); False: the Python stages, the reference path. The two give
+    #: bit-identical channels (tests/core/simulation/test_compiled_stages.py), so this is not part
+    #: of the descriptor or the store keys.
+    compiled_stages: bool = True
 
     def __post_init__(self) -> None:
         if self.controller_stage not in CONTROLLER_STAGES:
@@ -84,8 +89,22 @@ class Setup:
             from tlac_core.control.dtuwec import DtuwecController
             control: Stage = DtuwecController()
         else:
-            control = BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)
-        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator), control]
+            control = self.baseline_stage()
+        return [self.estimator_stage(model, cache_dir), control]
+
+    def estimator_stage(self, model: TurbineModel, cache_dir=None) -> Stage:
+        """The wind-condition estimator, compiled or the Python reference (``compiled_stages``)."""
+        if self.compiled_stages:
+            from tlac_core.estimation.compiled import CompiledWindEstimator
+            return CompiledWindEstimator(self.estimator_tables(model, cache_dir), self.estimator)
+        return WindEstimator(self.estimator_tables(model, cache_dir), self.estimator)
+
+    def baseline_stage(self) -> Stage:
+        """The baseline controller, compiled or the Python reference (``compiled_stages``)."""
+        if self.compiled_stages:
+            from tlac_core.control.compiled import CompiledBaselineController
+            return CompiledBaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)
+        return BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)
 
     def descriptor(self) -> dict[str, Any]:
         """Canonical description (SI) of everything here, for store keys and metadata (a fresh

@@ -6,10 +6,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tlac_core.config import Case
-from tlac_core.control.baseline import BaselineController
 from tlac_core.control.stage import Stage
 from tlac_core.control.tlac import ThresholdTable, TlacParams, TlacSupervisor
-from tlac_core.estimation.estimator import WindEstimator
 from tlac_core.schema import ConfigError, to_dict
 from tlac_core.simulation.setup import Setup
 from tlac_core.turbine.model import TurbineModel
@@ -46,9 +44,8 @@ class TlacSetup(Setup):
 
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
         self.check_calibration()
-        return [WindEstimator(self.estimator_tables(model, cache_dir), self.estimator),
-                TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
-                BaselineController(self.controller, self.turbine.generator.efficiency, self.strategy)]
+        return [self.estimator_stage(model, cache_dir), TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
+                self.baseline_stage()]
 
     def _describe(self) -> dict[str, Any]:
         d = super()._describe()
