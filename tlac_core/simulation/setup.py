@@ -56,8 +56,8 @@ class Setup:
     # --- DTUWEC oracle hook (tlac_core/control/dtuwec.py, extra "dtuwec"): "dtuwec" runs DTU's
     # compiled controller in place of the baseline; it has no power set-point input (no derating)
     controller_stage: str = "baseline"
-    #: run the compiled estimator and baseline stages (tlac_core/estimation/compiled.py,
-    #: tlac_core/control/compiled.py); False: the Python stages, the reference path. The two give
+    #: run the compiled estimator, supervisor and baseline stages (tlac_core/estimation/compiled.py,
+    #: tlac_core/control/compiled*.py); False: the Python stages, the reference path. The two give
     #: bit-identical channels (tests/core/simulation/test_compiled_stages.py), so this is not part
     #: of the descriptor or the store keys.
     compiled_stages: bool = True

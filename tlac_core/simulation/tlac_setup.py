@@ -44,8 +44,12 @@ class TlacSetup(Setup):
 
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
         self.check_calibration()
-        return [self.estimator_stage(model, cache_dir), TlacSupervisor(self.tlac, self.thresholds, self.cutoff),
-                self.baseline_stage()]
+        if self.compiled_stages:
+            from tlac_core.control.compiled_tlac import CompiledTlacSupervisor
+            supervisor: Stage = CompiledTlacSupervisor(self.tlac, self.thresholds, self.cutoff)
+        else:
+            supervisor = TlacSupervisor(self.tlac, self.thresholds, self.cutoff)
+        return [self.estimator_stage(model, cache_dir), supervisor, self.baseline_stage()]
 
     def _describe(self) -> dict[str, Any]:
         d = super()._describe()
