@@ -1,4 +1,5 @@
-"""Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC.
+"""Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC,
+with the Python stages (the previous path) and the compiled stages side by side.
 
 Every callable the time loop uses is wrapped with a CPU-time accumulator (``time.thread_time``:
 this thread's CPU seconds, so other processes on a shared machine distort it less than wall time;
@@ -82,7 +83,11 @@ def main() -> dict:
     cache = resolve_cache_dir(None)
     n_steps = round(DURATION / setup.sim.dt)
     out = {}
-    for label, s in (("baseline", setup), ("tlac", _tlac_setup(setup))):
+    runs = []
+    for name, s0 in (("baseline", setup), ("tlac", _tlac_setup(setup))):
+        for path in ("python", "compiled"):
+            runs.append((f"{name}, {path} stages", dataclasses.replace(s0, compiled_stages=path == "compiled")))
+    for label, s in runs:
         profile(s, cases[:1], cache)  # warm: numba loads, tables
         acc = profile(s, cases, cache)
         print(f"{label}: {N_CASES} cases x {DURATION:g} s, dt {setup.sim.dt:g} s, {n_steps} steps, "
@@ -92,4 +97,8 @@ def main() -> dict:
             if k not in ("total", "wall"):
                 print(f"  {k:28s} {1e6 * v / n_steps:8.0f} us/step CPU {100 * v / acc['total']:5.1f} %")
         out[label] = {k: v / n_steps for k, v in acc.items()}
+    for name in ("baseline", "tlac"):
+        py, co = out[f"{name}, python stages"]["total"], out[f"{name}, compiled stages"]["total"]
+        print(f"{name}: compiled stages / python stages = {co / py:.2f} of the CPU time per step "
+              f"({1e3 * py:.3f} -> {1e3 * co:.3f} ms)")
     return out
