@@ -34,7 +34,10 @@ class CompiledWindEstimator:
 
     def __init__(self, tables: EstimatorTables, config: EstimatorConfig):
         self.tables, self.config = tables, config
-        t, c = tables, config
+
+    def _pack(self) -> None:
+        """The tables and the calibration as flat arrays for the kernel (at reset: once per batch)."""
+        t, c = self.tables, self.config
         self._tabs = (np.ascontiguousarray(t.thrust.tsr, dtype=np.float64),
                       np.ascontiguousarray(t.torque.tsr, dtype=np.float64),
                       np.array([t.thrust.pitch0, t.thrust.dpitch, t.thrust.g0, t.thrust.dg,
@@ -50,6 +53,7 @@ class CompiledWindEstimator:
     def reset(self, signals: Signals, dt: float) -> None:
         n = signals["rotor_speed"].shape[0]
         t = self.tables
+        self._pack()
         wind = filters.LowPass1(self.config.wind_filter_time, dt, n)
         wind.reset(signals["hub_wind_speed"])
         speed = filters.lowpass2(self.config.acceleration_filter_frequency, 0.7, dt, n)
