@@ -8,7 +8,10 @@ reference set (a step costs the same whatever the duration). Categories per step
 (derivatives, element positions, channels, pitch servo, limits), wind sampling, each stage,
 the recorder (``Recorder.add``; the ``np.stack`` of its inputs is counted in the remainder), and
 the rest of ``simulate`` (RK4 state arithmetic, signal-dict updates, the stack): "RK4 and
-bookkeeping". Boxes come from ``$TLAC_CACHE_DIR`` (built on first use, not timed).
+bookkeeping" (which also carries the wrappers' own clock reads, some 10-20 us per step: a sampling
+profiler, ``py-spy record`` on the same loop, puts simulate's own lines at about 6 % and the
+recorder at 4-5 % of the step, the numba kernels of derivatives and wind sampling at 40 % and
+29 %). Boxes come from ``$TLAC_CACHE_DIR`` (built on first use, not timed).
 """
 
 from __future__ import annotations
