@@ -47,6 +47,9 @@ def add_parser(subparsers) -> None:
                    help="results store and caches (default: $TLAC_CACHE_DIR, else the project's cached_runs/)")
     p.add_argument("--set", dest="case_set", default=None,
                    help="'reference' (default) or a case-matrix TOML file")
+    p.add_argument("--threshold-set", dest="threshold_set", default=None,
+                   help="case-matrix TOML of the held-out threshold set (default: the threshold set of --set, "
+                        "seeds 101 up, as `tlac report tlac` uses)")
     p.add_argument("--max-jobs", type=_positive_int, default=None,
                    help="closed-loop jobs running at once (default 1)")
     p.add_argument("--job-timeout", type=_positive_int, default=None,

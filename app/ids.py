@@ -27,6 +27,10 @@ class Ids(StrEnum):
     # control panel
     PANEL = "panel"
     CUTOFF_MODE = "cutoff-mode"
+    THRESHOLD_MODE = "threshold-mode"  #: held-out (default) or in-sample thresholds
+    THRESHOLD_NOTE = "threshold-note"  #: where the thresholds come from, with both seed lists
+    RESULT_STRIP = "result-strip"  #: the closed-loop outcome of the current set next to Run
+    REFERENCE_SET = "reference-set"  #: the set the result strip compares with
     RESET = "reset-params"
     PRESET_MATCH = "preset-match"  #: which preset the panel's last valid set equals
     TOML_BUTTON = "download-toml"

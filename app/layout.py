@@ -58,12 +58,12 @@ def shell(actx) -> html.Div:
         *_stores(actx, ready, missing, total),
         _header(svc),
         html.Div(className="body", children=[
-            panel.layout(upload_max_bytes=actx.settings.upload_max_bytes),
+            panel.layout(upload_max_bytes=actx.settings.upload_max_bytes, threshold_note=svc.threshold_note()),
             html.Main(className="main", children=[
                 run.layout(),
                 html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(
                     {"ready": ready, "missing": missing, "total": total})),
-                preview.layout(svc.threshold_note()),
+                preview.layout(),
                 html.Div(id=Ids.EXPORT_MESSAGE, className="export-message", role="status"),
                 tabs,
             ]),

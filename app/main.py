@@ -81,7 +81,7 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     """The dashboard for ``settings`` (default: from the environment), on ``services`` (default:
     new ones for the settings' store and case set, warmed up in a thread when ``warm_up``)."""
     settings = settings or AppSettings.from_env()
-    svc = services or Services(settings.cache_dir, settings.case_set)
+    svc = services or Services(settings.cache_dir, settings.case_set, threshold_set=settings.threshold_set)
     root = jobs_dir(svc.cache_dir)
     records = JobRecords(root / "status", max_jobs=settings.max_jobs, timeout_s=settings.job_timeout_s)
     records.sweep()  # marks jobs of a previous server that died with it, drops old records

@@ -10,6 +10,8 @@ Environment (all optional):
 =========================  =================================================================
 ``TLAC_CACHE_DIR``         results store and caches (default: the project's ``cached_runs/``)
 ``TLAC_APP_SET``           ``reference`` or a case-matrix TOML file
+``TLAC_APP_THRESHOLD_SET`` case-matrix TOML of the held-out threshold set (default: tlac_core's
+                          threshold set of the case set, seeds 101 up, as ``tlac report tlac``)
 ``TLAC_APP_MAX_JOBS``      closed-loop jobs running at once in this app (default 1)
 ``TLAC_APP_JOB_TIMEOUT``   wall-clock limit of one job [s] (default 3600)
 ``TLAC_APP_JOB_WORKERS``   worker processes of one closed-loop job (default 2, at most the CPU
@@ -79,6 +81,7 @@ class AppSettings:
     port: int = 8050
     cache_dir: Path | None = None
     case_set: str = "reference"
+    threshold_set: str | None = None  #: None: tlac_core's threshold set of ``case_set``
     debug: bool = False
     max_jobs: int = 1
     job_timeout_s: float = 3600.0
@@ -115,6 +118,7 @@ class AppSettings:
         values = dict(
             cache_dir=Path(cache).expanduser() if cache else None,
             case_set=os.environ.get("TLAC_APP_SET") or "reference",
+            threshold_set=os.environ.get("TLAC_APP_THRESHOLD_SET") or None,
             max_jobs=_int_env("TLAC_APP_MAX_JOBS", 1, 1, 64),
             job_timeout_s=float(_int_env("TLAC_APP_JOB_TIMEOUT", 3600, 1, 7 * 86400)),
             job_workers=_int_env("TLAC_APP_JOB_WORKERS", DEFAULT_JOB_WORKERS, 1, 64),
@@ -134,6 +138,8 @@ class AppSettings:
             overrides["cache_dir"] = Path(args.cache_dir).expanduser()
         if args.case_set is not None:
             overrides["case_set"] = args.case_set
+        if getattr(args, "threshold_set", None) is not None:
+            overrides["threshold_set"] = args.threshold_set
         if args.max_jobs is not None:
             overrides["max_jobs"] = args.max_jobs
         if args.job_timeout is not None:

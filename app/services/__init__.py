@@ -8,7 +8,9 @@ memoises what is expensive (:mod:`app.services.memo`).
 """
 
 from app.services.data import (
+    DEFAULT_THRESHOLD_MODE,
     EXCEEDANCE_PROBABILITIES,
+    THRESHOLD_MODES,
     BaselineMissing,
     ClosedLoop,
     EnergyView,
@@ -39,4 +41,5 @@ from tlac_core.store import StoreError
 __all__ = ["Services", "ParamField", "ParamCheck", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView",
            "BaselineMissing", "ConfigError", "StoreError", "param_fields", "check_params", "default_values",
            "values_of", "params_digest", "params_key", "params_toml", "params_from_toml", "decode_upload",
-           "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER", "preset_names", "preset_values", "preset_name"]
+           "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER", "preset_names", "preset_values", "preset_name",
+           "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE"]

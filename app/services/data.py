@@ -43,16 +43,20 @@ from tlac_core.analysis.thresholds import compute_thresholds
 from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError, from_dict, to_dict
-from tlac_core.simulation.cases import resolve_case_set
+from tlac_core.simulation.cases import CaseSet, resolve_case_set
 from tlac_core.simulation.runner import DEFAULT_BATCH
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store, StoreError
+from tlac_core.workflow.evaluation import THRESHOLD_MODES, check_disjoint, held_out_cases, seeds_of, setup_covering
 from tlac_core.workflow.reports import report_row, tlac_report
 from tlac_core.workflow.runs import ensure_runs, load_runs
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
 
 __all__ = ["Services", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView", "BaselineMissing",
-           "EXCEEDANCE_PROBABILITIES"]
+           "EXCEEDANCE_PROBABILITIES", "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE"]
+
+#: Thresholds are fitted on the held-out threshold set unless the panel asks for in-sample.
+DEFAULT_THRESHOLD_MODE = "held-out"
 
 #: Exceedance probabilities (per 100 s segment) offered for the load-change table.
 EXCEEDANCE_PROBABILITIES = (0.1, 0.05, 0.01, 0.001)
@@ -75,6 +79,7 @@ class Preview:
     cutoff_auto: bool  #: True when it came from the coherence
     thresholds: Any  #: tlac_core.analysis.thresholds.ThresholdResult
     replay: Any  #: tlac_core.analysis.replay.ReplayResult
+    threshold_mode: str = DEFAULT_THRESHOLD_MODE  #: "held-out" or "in-sample"
 
     @property
     def summary(self) -> dict[str, float | None]:
@@ -94,6 +99,7 @@ class ClosedLoop:
     cutoff: float
     baseline: Any  #: RunData
     tlac: Any  #: RunData
+    threshold_mode: str = DEFAULT_THRESHOLD_MODE
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -112,6 +118,15 @@ class EnergyView:
     events: pd.DataFrame
 
 
+def _mode(mode: str | None) -> str:
+    """A threshold mode, checked (None: the default)."""
+    if mode is None:
+        return DEFAULT_THRESHOLD_MODE
+    if mode not in THRESHOLD_MODES:
+        raise ConfigError("thresholds", mode, "one of " + ", ".join(THRESHOLD_MODES))
+    return mode
+
+
 @contextlib.contextmanager
 def _executor(workers: int):
     """None (run in this process) for one worker, else a pool of ``workers`` spawned processes."""
@@ -126,26 +141,33 @@ class Services:
     """The data of one case set in one store, for one app process.
 
     ``cache_dir`` None is tlac_core's default store (``$TLAC_CACHE_DIR`` or ``cached_runs/``);
-    ``case_set`` is ``reference`` or a case-matrix TOML path. Raises ConfigError for a bad case
-    set and StoreError for a store that cannot be opened.
+    ``case_set`` is ``reference`` or a case-matrix TOML path; ``threshold_set`` the held-out set
+    the thresholds are fitted on (a CaseSet, a TOML path, or None for tlac_core's threshold set of
+    ``case_set``, as ``tlac report tlac`` uses; its seeds must be disjoint from ``case_set``'s).
+    Every method that depends on thresholds takes ``mode``: "held-out" (default) or "in-sample"
+    (the evaluated set's own baseline runs; optimistic, labelled as such). Raises ConfigError for
+    a bad case set and StoreError for a store that cannot be opened.
     """
 
-    #: The dashboard fits thresholds on the set's own baseline runs (labelled as such wherever
-    #: thresholds show); the held-out mode needs the threshold set's runs in the first-use build.
-    threshold_mode = "in-sample"
-
     def __init__(self, cache_dir: str | os.PathLike | None = None, case_set: str = "reference", *,
-                 n_boot: int = 200):
+                 threshold_set: CaseSet | str | None = None, n_boot: int = 200):
         self.cache_dir = resolve_cache_dir(cache_dir)
         self.store = Store(self.cache_dir)
         self.case_set = resolve_case_set(case_set)
         self.case_set_name = case_set
         self.cases = self.case_set.cases()
+        if threshold_set is None:
+            self.threshold_cases = held_out_cases(self.cases)
+        else:
+            ts = resolve_case_set(threshold_set) if isinstance(threshold_set, str) else threshold_set
+            self.threshold_cases = ts.cases()
+        check_disjoint(self.threshold_cases, self.cases)
         self.setup = default_setup()
+        self.threshold_setup = setup_covering(self.setup, self.threshold_cases)
         self.rated_power = float(self.setup.turbine.generator.rated_power)
         self.n_boot = int(n_boot)
         self._one = Memo(16)  # singletons: baseline, estimation, separation, cutoff, curves
-        self._stats = Memo(4)  # detector statistics: (n_cases, n_t) arrays, a few MB each
+        self._stats = Memo(8)  # detector statistics: (n_cases, n_t) arrays, a few MB each
         self._thresholds = Memo(32)
         self._preview = Memo(64)
         self._prepared = Memo(64)
@@ -177,13 +199,22 @@ class Services:
 
     def seeds(self) -> list[int]:
         """The evaluated set's seeds."""
-        return sorted({int(c.seed) for c in self.cases})
+        return seeds_of(self.cases)
 
-    def threshold_note(self) -> str:
-        """Where the thresholds come from, as the views label them."""
-        seeds = ", ".join(map(str, self.seeds()))
-        return (f"Thresholds in-sample: fitted on the evaluated set's own baseline runs (seeds {seeds}), so the "
-                "load reductions are optimistic; `tlac report tlac` fits them on the held-out threshold set.")
+    def threshold_seeds(self, mode: str = DEFAULT_THRESHOLD_MODE) -> list[int]:
+        """The seeds of the baseline runs the thresholds of ``mode`` are fitted on."""
+        return seeds_of(self.threshold_cases) if _mode(mode) == "held-out" else self.seeds()
+
+    def threshold_note(self, mode: str = DEFAULT_THRESHOLD_MODE) -> str:
+        """Where the thresholds come from, with both seed lists, as the views label them."""
+        ev = ", ".join(map(str, self.seeds()))
+        if _mode(mode) == "in-sample":
+            return (f"Thresholds in-sample: fitted on the evaluated set's own baseline runs (seeds {ev}), so the "
+                    "load reductions are optimistic.")
+        thr = self.threshold_cases
+        speeds = ", ".join(f"{u:g}" for u in sorted({c.wind_speed for c in thr}))
+        return (f"Thresholds held out: fitted on the threshold set's {len(thr)} baseline runs (seeds "
+                f"{', '.join(map(str, self.threshold_seeds()))}; {speeds} m/s); evaluated on seeds {ev}.")
 
     def _keys(self, setup) -> list[str]:
         """Store keys of the set's cases run with ``setup`` (hashing a setup's description costs
@@ -195,12 +226,23 @@ class Services:
         call: the same test as workflow.runs.missing_cases on memoised keys)."""
         return sum(not self.store.contains(k) for k in self._keys(setup))
 
+    def threshold_missing(self) -> int:
+        """How many baseline runs of the held-out threshold set the store lacks."""
+        return self._missing_threshold()
+
+    def _missing_threshold(self) -> int:
+        keys = self._setup_keys.get(("thr", self.threshold_setup.digest), lambda: [
+            self.store.key_for(self.threshold_setup.key_spec(c)) for c in self.threshold_cases])
+        return sum(not self.store.contains(k) for k in keys)
+
     def baseline_status(self) -> tuple[int, int]:
-        """(missing, total) baseline runs of the case set in the store."""
-        return self._missing(self.setup), len(self.cases)
+        """(missing, total) baseline runs of the first-use build: the case set's and the held-out
+        threshold set's."""
+        return (self._missing(self.setup) + self._missing_threshold(),
+                len(self.cases) + len(self.threshold_cases))
 
     def baseline_ready(self) -> bool:
-        if self._one.peek("baseline") is not None:
+        if self._one.peek("baseline") is not None and self._one.peek("threshold-baseline") is not None:
             return True
         return self.baseline_status()[0] == 0
 
@@ -213,20 +255,45 @@ class Services:
         return max(1, min(DEFAULT_BATCH, -(-len(self.cases) // (3 * workers))))
 
     def build_baseline(self, progress: Callable[[float, int], None] | None = None, workers: int = 1) -> dict:
-        """Run the missing baseline cases (first use); ``progress(done, total)``; ``workers`` as
-        in :meth:`run_closed_loop`."""
+        """Run the missing baseline cases of the threshold set, then of the case set (first use);
+        ``progress(done, total)`` over both; ``workers`` as in :meth:`run_closed_loop`."""
+        n_thr = self._missing_threshold()
+        total = n_thr + self._missing(self.setup)
+        out: dict = {}
         with _executor(workers) as ex:
-            _, summary = ensure_runs(self.store, self.setup, self.cases, progress=progress, executor=ex,
-                                     cache_dir=self.cache_dir, batch_size=self._batch_size(workers))
+            for setup, cases, before, size in ((self.threshold_setup, self.threshold_cases, 0, n_thr),
+                                               (self.setup, self.cases, n_thr, total - n_thr)):
+                n_cases = len(cases)
+
+                def step(done, _n, before=before, size=size, n_cases=n_cases):
+                    if progress is not None:  # run_cases counts stored cases as done: skip them
+                        progress(max(0.0, before + done - (n_cases - size)), total)
+                _, summary = ensure_runs(self.store, setup, cases, progress=step, executor=ex,
+                                         cache_dir=self.cache_dir, batch_size=self._batch_size(workers))
+                for k in ("cases", "computed", "from_store", "wall_s"):
+                    out[k] = out.get(k, 0) + summary.as_dict()[k]
         self._one.clear()
-        return summary.as_dict()
+        return out
+
+    def threshold_baseline(self):
+        """The held-out threshold set's baseline runs (RunData); BaselineMissing before the build."""
+        def load():
+            missing = self._missing_threshold()
+            if missing:
+                raise BaselineMissing(missing, len(self.threshold_cases))
+            return load_runs(self.store, self.threshold_setup, self.threshold_cases)
+        return self._one.get("threshold-baseline", load)
+
+    def _source(self, mode: str):
+        """The baseline runs the thresholds (and the automatic cut-off) of ``mode`` come from."""
+        return self.threshold_baseline() if _mode(mode) == "held-out" else self.baseline()
 
     def baseline(self):
         """The baseline runs (RunData); raises BaselineMissing before the first-use build."""
         def load():
-            missing, total = self.baseline_status()
+            missing = self._missing(self.setup)
             if missing:
-                raise BaselineMissing(missing, total)
+                raise BaselineMissing(missing, len(self.cases))
             return load_runs(self.store, self.setup, self.cases)
         return self._one.get("baseline", load)
 
@@ -243,97 +310,116 @@ class Services:
         """ETM/NTM separation of the estimated segment statistics (SeparationResult)."""
         return self._one.get("separation", lambda: separation(self.baseline(), estimated=True))
 
-    def auto_cutoff(self) -> float:
-        """Cut-off where the coherence of the shears falls to 0.5 [Hz]."""
-        return self._one.get("cutoff", lambda: auto_cutoff(self.baseline()))
+    def auto_cutoff(self, mode: str = DEFAULT_THRESHOLD_MODE) -> float:
+        """Cut-off where the coherence of the shears falls to 0.5 [Hz], on the runs the
+        thresholds of ``mode`` come from (as run_tlac resolves it)."""
+        m = _mode(mode)
+        return self._one.get(("cutoff", m), lambda: auto_cutoff(self._source(m)))
 
     # ------------------------------------------------------------------ the replay preview
-    def cutoff_of(self, params: TlacParams) -> float:
-        return float(params.cutoff) if params.cutoff else self.auto_cutoff()
+    def cutoff_of(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> float:
+        return float(params.cutoff) if params.cutoff else self.auto_cutoff(mode)
 
-    def detector_statistics(self, cutoff: float, t_bs: float, t_bl: float):
-        """Detector statistics of the baseline (memoised per cut-off and buffer lengths)."""
-        key = (round(cutoff, 12), t_bs, t_bl)
-        return self._stats.get(key, lambda: detector_statistics(self.baseline(), cutoff, t_bs, t_bl))
+    def detector_statistics(self, cutoff: float, t_bs: float, t_bl: float, runs: str = "baseline"):
+        """Detector statistics of the evaluated baseline (``runs`` "baseline") or of the threshold
+        set (``"threshold"``), memoised per cut-off and buffer lengths."""
+        key = (runs, round(cutoff, 12), t_bs, t_bl)
+        data = self.threshold_baseline if runs == "threshold" else self.baseline
+        return self._stats.get(key, lambda: detector_statistics(data(), cutoff, t_bs, t_bl))
 
-    def thresholds(self, params: TlacParams):
-        """The threshold table of ``params`` (ThresholdResult)."""
-        f_c = self.cutoff_of(params)
-        key = (round(f_c, 12), params.t_bs, params.t_bl, params.quantile, params.population)
+    def _source_statistics(self, params: TlacParams, mode: str):
+        f_c = self.cutoff_of(params, mode)
+        return self.detector_statistics(f_c, params.t_bs, params.t_bl,
+                                        "threshold" if _mode(mode) == "held-out" else "baseline")
+
+    def thresholds(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE):
+        """The threshold table of ``params`` (ThresholdResult) fitted as ``mode`` says."""
+        m = _mode(mode)
+        f_c = self.cutoff_of(params, m)
+        key = (m, round(f_c, 12), params.t_bs, params.t_bl, params.quantile, params.population)
         return self._thresholds.get(key, lambda: compute_thresholds(
-            self.baseline(), params, f_c, statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl)))
+            self._source(m), params, f_c, statistics=self._source_statistics(params, m)))
 
-    def preview(self, params: TlacParams) -> Preview:
-        """The detector replayed open loop on the baseline: derated fractions, energy cost,
-        thresholds (no closed-loop run)."""
+    def preview(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> Preview:
+        """The detector replayed open loop on the evaluated baseline: derated fractions, energy
+        cost, thresholds (no closed-loop run)."""
+        m = _mode(mode)
+
         def compute():
-            f_c = self.cutoff_of(params)
-            thr = self.thresholds(params)
+            f_c = self.cutoff_of(params, m)
+            thr = self.thresholds(params, m)
             rep = replay(self.baseline(), params, thr.table, f_c, self.rated_power,
                          statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl))
-            return Preview(params, f_c, not params.cutoff, thr, rep)
-        return self._preview.get(params_key(params), compute)
+            return Preview(params, f_c, not params.cutoff, thr, rep, m)
+        return self._preview.get((m, params_key(params)), compute)
 
     # ------------------------------------------------------------------ closed loop
-    def prepared(self, params: TlacParams):
-        """The TLAC setup of ``params`` on this baseline (PreparedTlac; names the stored runs)."""
+    def prepared(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE):
+        """The TLAC setup of ``params`` with thresholds of ``mode`` (PreparedTlac; the same setup
+        as run_tlac builds, so it names the stored runs)."""
+        m = _mode(mode)
+
         def compute():
-            f_c = self.cutoff_of(params)
-            return prepare_tlac(params, self.setup, self.baseline(), cutoff=f_c,
-                                statistics=self.detector_statistics(f_c, params.t_bs, params.t_bl))
+            f_c = self.cutoff_of(params, m)
+            return prepare_tlac(params, self.setup, self._source(m), cutoff=f_c,
+                                statistics=self._source_statistics(params, m))
 
-        return self._prepared.get(params_key(params), compute)
+        return self._prepared.get((m, params_key(params)), compute)
 
-    def setup_digest(self, params: TlacParams) -> str:
-        return self._digests.get(params_key(params), lambda: self.prepared(params).setup.digest)
+    def setup_digest(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> str:
+        m = _mode(mode)
+        return self._digests.get((m, params_key(params)), lambda: self.prepared(params, m).setup.digest)
 
-    def closed_loop_status(self, params: TlacParams) -> tuple[int, int]:
+    def closed_loop_status(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> tuple[int, int]:
         """(missing, total) closed-loop runs of ``params`` in the store."""
-        return self._missing(self.prepared(params).setup), len(self.cases)
+        return self._missing(self.prepared(params, mode).setup), len(self.cases)
 
-    def closed_loop(self, params: TlacParams) -> ClosedLoop | None:
+    def closed_loop(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> ClosedLoop | None:
         """The stored closed-loop runs of ``params``, or None when they are not (all) there."""
-        prep = self.prepared(params)
-        digest = self.setup_digest(params)
+        m = _mode(mode)
+        prep = self.prepared(params, m)
+        digest = self.setup_digest(params, m)
         hit = self._closed.peek(digest)
         if hit is None and self._missing(prep.setup):
             return None
         tlac = self._closed.get(digest, lambda: load_runs(self.store, prep.setup, self.cases))
-        return ClosedLoop(params, digest, prep.cutoff, self.baseline(), tlac)
+        return ClosedLoop(params, digest, prep.cutoff, self.baseline(), tlac, m)
 
     def run_closed_loop(self, params: TlacParams, progress: Callable[[float, int], None] | None = None,
-                        workers: int = 1) -> dict:
+                        workers: int = 1, mode: str = DEFAULT_THRESHOLD_MODE) -> dict:
         """Run the case set closed loop with ``params`` (missing cases only; results go to the
         store). ``progress(done, total)`` counts cases; raising from it stops the run. With
         ``workers`` > 1 the batches run on a pool of that many processes (progress then moves
         per finished batch of cases)."""
+        m = _mode(mode)
+        thr_cases = self.threshold_cases if m == "held-out" else None
         with _executor(workers) as ex:
             run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
                            cache_dir=self.cache_dir, batch_size=self._batch_size(workers),
-                           thresholds=self.threshold_mode)
+                           thresholds=m, threshold_cases=thr_cases)
         s = run.tlac_summary
         return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
-                "from_store": s.from_store, "wall_s": s.wall_s}
+                "from_store": s.from_store, "wall_s": s.wall_s, "thresholds": m}
 
     # ------------------------------------------------------------------ exceedance, energy
     def _curves_of(self, key: str, runs):
         return self._curves.get(key, lambda: exceedance(extremes(runs), n_boot=self.n_boot, seed=0))
 
-    def exceedance(self, params: TlacParams | None,
-                   probabilities: tuple[float, ...] = (0.1, 0.01)) -> ExceedanceView:
+    def exceedance(self, params: TlacParams | None, probabilities: tuple[float, ...] = (0.1, 0.01),
+                   mode: str = DEFAULT_THRESHOLD_MODE) -> ExceedanceView:
         """Exceedance curves of the baseline and (when run) of TLAC with ``params``, and the fitted
         load change at ``probabilities`` (per 100 s segment)."""
         base = self._curves_of("baseline", self.baseline())
-        cl = self.closed_loop(params) if params is not None else None
+        cl = self.closed_loop(params, mode) if params is not None else None
         if cl is None:
             return ExceedanceView(base, None, None)
         tl = self._curves_of(cl.setup_digest, cl.tlac)
         return ExceedanceView(base, tl, compare(base, tl, probabilities=tuple(probabilities)))
 
-    def energy(self, params: TlacParams) -> EnergyView | None:
+    def energy(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> EnergyView | None:
         """Energy loss per DLC and wind speed, AEP-weighted, and per derating event (None before
         a closed-loop run of ``params``)."""
-        cl = self.closed_loop(params)
+        cl = self.closed_loop(params, mode)
         if cl is None:
             return None
 
@@ -343,17 +429,20 @@ class Services:
                               derating_events(cl.tlac, cl.baseline))
         return self._energy.get(cl.setup_digest, compute)
 
-    # ------------------------------------------------------------------ history
-    def report(self, params: TlacParams) -> dict | None:
-        """tlac_report of the stored closed-loop runs of ``params`` (None when not run)."""
-        cl = self.closed_loop(params)
+    # ------------------------------------------------------------------ reports, history
+    def report(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE, *,
+               intervals: bool = False) -> dict | None:
+        """tlac_report of the stored closed-loop runs of ``params`` (None when not run): point
+        estimates only (History builds many), or with ``intervals`` the evaluated report with its
+        90 % paired-seed bootstrap intervals (``n_boot`` resamples; the result strip)."""
+        m = _mode(mode)
+        cl = self.closed_loop(params, m)
         if cl is None:
             return None
-        # point estimates only: intervals cost seconds per parameter set (History builds many)
-        seeds = self.seeds()
-        return self._reports.get(cl.setup_digest, lambda: tlac_report(
-            cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class, threshold_mode=self.threshold_mode,
-            threshold_seeds=seeds, evaluation_seeds=seeds, n_boot=0))
+        n_boot = self.n_boot if intervals else 0
+        return self._reports.get((cl.setup_digest, n_boot), lambda: tlac_report(
+            cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class, threshold_mode=m,
+            threshold_seeds=self.threshold_seeds(m), evaluation_seeds=self.seeds(), n_boot=n_boot))
 
     def _stored_tlac_params(self) -> dict[str, TlacParams]:
         """Setup digest -> parameters of every TLAC setup with stored runs of this set's cases."""
@@ -383,17 +472,18 @@ class Services:
         reduction at probability 0.01). Empty before the first closed-loop run."""
         rows = []
         for digest, params in self._stored_tlac_params().items():
+            mode = self.mode_of_setup(digest, params)
+            if mode is None:
+                continue  # run on another baseline (other turbine, model version or case set)
             try:
-                if self.setup_digest(params) != digest:
-                    continue  # run on another baseline (other turbine, model version or case set)
-                if self.closed_loop(params) is None:
+                if self.closed_loop(params, mode) is None:
                     continue
             except (ConfigError, StoreError, BaselineMissing):
                 continue
-            row = {"setup": digest, **to_dict(params), "cutoff_hz": self.prepared(params).cutoff,
-                   "tower_fa_reduction_pct": None, "energy_loss_aep_pct": None, "note": ""}
+            row = {"setup": digest, **to_dict(params), "cutoff_hz": self.prepared(params, mode).cutoff,
+                   "tower_fa_reduction_pct": None, "energy_loss_aep_pct": None, "note": "", "thresholds": mode}
             try:
-                rep = self.report(params)
+                rep = self.report(params, mode)
             except ConfigError as err:  # e.g. an AEP weighting needs two NTM wind speeds
                 row["note"] = str(err)
                 rows.append(row)
@@ -408,6 +498,20 @@ class Services:
         """The parameters of a stored TLAC setup (a History row), or None."""
         return self._stored_tlac_params().get(digest)
 
+    def mode_of_setup(self, digest: str, params: TlacParams | None = None) -> str | None:
+        """The threshold mode whose setup of ``params`` (default: the stored ones) is ``digest``,
+        or None when neither is (a run on another baseline)."""
+        params = params if params is not None else self.params_of_setup(digest)
+        if params is None:
+            return None
+        for mode in THRESHOLD_MODES:
+            try:
+                if self.setup_digest(params, mode) == digest:
+                    return mode
+            except (ConfigError, StoreError, BaselineMissing):
+                continue
+        return None
+
     # ------------------------------------------------------------------ start-up
     def warm_up(self, stage: str = "all") -> None:
         """Compute ahead what the views need: ``preview`` the baseline runs and the default
@@ -415,6 +519,7 @@ class Services:
         results, or ``all``."""
         try:
             self.baseline()
+            self.threshold_baseline()
         except BaselineMissing:
             return
         params = TlacParams()

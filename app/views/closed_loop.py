@@ -26,11 +26,11 @@ def layout(svc) -> html.Div:
 
 def figures(svc, state: ViewState) -> dict:
     def closed():
-        cl = svc.closed_loop(state.params)
+        cl = svc.closed_loop(state.params, state.thresholds)
         return closed_loop_timeseries(svc.baseline(), None if cl is None else cl.tlac, state.cl_case)
 
     def replayed():
-        return replay_timeseries(svc.preview(state.params).replay, svc.baseline(), state.cl_case)
+        return replay_timeseries(svc.preview(state.params, state.thresholds).replay, svc.baseline(), state.cl_case)
     return {"closed-loop-timeseries": closed, "replay-timeseries": replayed}
 
 

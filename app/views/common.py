@@ -21,7 +21,9 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.figures.common import FigureData, empty_figure, export_name, graph_config
 from app.services import (
+    DEFAULT_THRESHOLD_MODE,
     EXCEEDANCE_PROBABILITIES,
+    THRESHOLD_MODES,
     BaselineMissing,
     ConfigError,
     StoreError,
@@ -56,6 +58,7 @@ class ViewState:
     probabilities: tuple[float, ...] = (0.1, 0.01)
     hist_a: str | None = None
     hist_b: str | None = None
+    thresholds: str = DEFAULT_THRESHOLD_MODE  #: "held-out" or "in-sample"
 
 
 def _case(value, default: int = 0) -> int:
@@ -70,8 +73,10 @@ def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabi
     params = check.params if check is not None and check.ok else check_params(default_values()).params
     probs = tuple(sorted({float(p) for p in (probabilities or ()) if p in EXCEEDANCE_PROBABILITIES},
                          reverse=True)) or (0.1, 0.01)
+    mode = (params_data or {}).get("thresholds") if isinstance(params_data, Mapping) else None
     return ViewState(params, params_digest(params), _case(est_case), _case(cl_case), probs,
-                     hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None)
+                     hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None,
+                     mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
 
 
 def modebar_config(name: str, digest: str) -> dict:

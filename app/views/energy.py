@@ -22,7 +22,7 @@ def layout(svc) -> html.Div:
 
 def figures(svc, state: ViewState) -> dict:
     def tables():
-        ev = svc.energy(state.params)
+        ev = svc.energy(state.params, state.thresholds)
         if ev is None:
             return FigureData(empty_figure("no closed-loop run of these parameters yet: press Run"), pd.DataFrame(),
                               "The energy loss needs the closed-loop TLAC runs; the preview above gives the replay's "

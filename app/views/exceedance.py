@@ -30,11 +30,11 @@ def layout(svc) -> html.Div:
 
 def figures(svc, state: ViewState) -> dict:
     def curves():
-        ev = svc.exceedance(state.params, state.probabilities)
+        ev = svc.exceedance(state.params, state.probabilities, state.thresholds)
         return exceedance_figure(ev.baseline, ev.tlac, ev.compare, per="segment")
 
     def table():
-        ev = svc.exceedance(state.params, state.probabilities)
+        ev = svc.exceedance(state.params, state.probabilities, state.thresholds)
         if ev.compare is None:
             return FigureData(empty_figure("no closed-loop run of these parameters yet: press Run"), pd.DataFrame(),
                               "The load change needs the closed-loop TLAC runs of the current parameter set.")

@@ -16,6 +16,8 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.ids import Ids
 from app.services import (
+    DEFAULT_THRESHOLD_MODE,
+    THRESHOLD_MODES,
     ConfigError,
     ParamCheck,
     check_params,
@@ -86,10 +88,27 @@ def _row(f, value) -> html.Div:
     ])
 
 
-def layout(values: Mapping | None = None, upload_max_bytes: int = 64 * 1024) -> html.Aside:
+#: the threshold modes as the panel labels them
+MODE_LABELS = {"held-out": "held out (threshold set's own seeds)",
+               "in-sample": "in-sample (the evaluated runs; optimistic)"}
+
+
+def threshold_mode_control(mode: str = DEFAULT_THRESHOLD_MODE, note: str = "") -> html.Div:
+    """Where the thresholds are fitted (not a TLAC parameter: it chooses the baseline runs)."""
+    return html.Div(className="param param-choice", id="row-threshold-mode", children=[
+        html.Label(html.Span("thresholds fitted on", className="param-name"), className="param-label",
+                   htmlFor=Ids.THRESHOLD_MODE),
+        dcc.RadioItems(id=Ids.THRESHOLD_MODE, value=mode, className="param-radio",
+                       options=[{"label": MODE_LABELS[m], "value": m} for m in THRESHOLD_MODES]),
+        html.Div(note, id=Ids.THRESHOLD_NOTE, className="param-help threshold-note", role="status"),
+    ])
+
+
+def layout(values: Mapping | None = None, upload_max_bytes: int = 64 * 1024, threshold_note: str = "") -> html.Aside:
     values = dict(default_values() if values is None else values)
     fields = {f.name: f for f in param_fields()}
-    groups = [html.Fieldset([html.Legend(title)] + [_row(fields[n], values.get(n)) for n in names],
+    groups = [html.Fieldset([html.Legend(title)] + [_row(fields[n], values.get(n)) for n in names]
+                            + ([threshold_mode_control(note=threshold_note)] if title == "Thresholds" else []),
                             className="param-group") for title, names in GROUPS]
     presets = html.Fieldset(className="param-group presets", children=[
         html.Legend("Presets"),
@@ -138,9 +157,10 @@ def panel_check(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str |
     return check_params(raw)
 
 
-def params_store(params) -> dict:
-    """The ``params`` store's content for a valid parameter set."""
-    return {"values": values_of(params), "digest": params_digest(params)}
+def params_store(params, thresholds: str | None = None) -> dict:
+    """The ``params`` store's content for a valid parameter set and threshold mode."""
+    mode = thresholds if thresholds in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE
+    return {"values": values_of(params), "digest": params_digest(params), "thresholds": mode}
 
 
 def validate_panel(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str | None) -> list:
@@ -230,18 +250,24 @@ def register(app, actx) -> None:
         return validate_panel(values, id_list, cutoff_mode)
 
     @app.callback(Output({"type": ids.PARAM, "name": ALL}, "value"), Output(Ids.CUTOFF_MODE, "value"),
-                  Output(Ids.UPLOAD_MESSAGE, "children"),
+                  Output(Ids.UPLOAD_MESSAGE, "children"), Output(Ids.THRESHOLD_MODE, "value"),
                   Input(Ids.RESET, "n_clicks"), Input(Ids.UPLOAD, "contents"), Input(Ids.HIST_LOAD, "n_clicks"),
                   Input({"type": ids.PRESET, "name": ALL}, "n_clicks"),
                   all_ids, State(Ids.HIST_A, "value"), prevent_initial_call=True)
     def _load(_reset, contents, _hist, _presets, id_list, hist_a):
         trigger = ctx.triggered_id
         hist = actx.svc.params_of_setup(hist_a) if trigger == Ids.HIST_LOAD and hist_a else None
-        return load_panel(trigger, contents, id_list, actx.settings.upload_max_bytes, hist)
+        out = load_panel(trigger, contents, id_list, actx.settings.upload_max_bytes, hist)
+        mode = actx.svc.mode_of_setup(hist_a, hist) if hist is not None else None
+        return [*out, mode or no_update]
 
     @app.callback(Output(Ids.PRESET_MATCH, "children"), Input(Ids.PARAMS, "data"))
     def _preset_match(params_data):
         return preset_note(params_data)
+
+    @app.callback(Output(Ids.THRESHOLD_NOTE, "children"), Input(Ids.THRESHOLD_MODE, "value"))
+    def _threshold_note(mode):
+        return actx.svc.threshold_note(mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
 
     @app.callback(Output(Ids.TOML_DOWNLOAD, "data"), Output(Ids.PANEL_MESSAGE, "children", allow_duplicate=True),
                   Input(Ids.TOML_BUTTON, "n_clicks"), State({"type": ids.PARAM, "name": ALL}, "value"), all_ids,

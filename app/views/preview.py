@@ -56,8 +56,9 @@ def kpis(summary: Mapping | None) -> list:
 
 def figures(svc, state: ViewState) -> dict:
     def summary():
-        pv = svc.preview(state.params)
-        return replay_summary(pv.replay, pv.thresholds, quantile=state.params.quantile)
+        pv = svc.preview(state.params, state.thresholds)
+        fd = replay_summary(pv.replay, pv.thresholds, quantile=state.params.quantile)
+        return fd._replace(caption=f"{fd.caption} {svc.threshold_note(state.thresholds)}")
     return {"replay-summary": summary}
 
 
@@ -67,7 +68,7 @@ def update_preview(svc, params_data, baseline_state) -> list:
         raise PreventUpdate
     state = make_state(params_data)
     try:
-        pv = svc.preview(state.params)
+        pv = svc.preview(state.params, state.thresholds)
         summary = {**pv.summary, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
     except (BaselineMissing, ConfigError, StoreError):
         summary = None
@@ -80,8 +81,8 @@ def closed_loop_status(svc, params_data, baseline_state) -> html.Span:
         return html.Span("Closed loop: waiting for the baseline runs.", className="status-muted")
     state = make_state(params_data)
     try:
-        missing, total = svc.closed_loop_status(state.params)
-        digest = svc.setup_digest(state.params)
+        missing, total = svc.closed_loop_status(state.params, state.thresholds)
+        digest = svc.setup_digest(state.params, state.thresholds)
     except (BaselineMissing, ConfigError, StoreError) as err:
         return html.Span(f"Closed loop: {err}", className="error")
     if missing == 0:
@@ -92,23 +93,24 @@ def closed_loop_status(svc, params_data, baseline_state) -> html.Span:
                       f"setup {digest}); press Run to simulate the set with TLAC."], className="status-muted")
 
 
-def preview_from_panel(svc, values, id_list, cutoff_mode, baseline_state) -> list:
+def preview_from_panel(svc, values, id_list, cutoff_mode, baseline_state, thresholds=None) -> list:
     """update_preview straight from the panel's controls (a slider move is one request), plus the
     parameter set shown for the ``params`` store, which then triggers the closed-loop status and
     the views; invalid values: no update (everything keeps the last valid set)."""
     check = panel_check(values, id_list, cutoff_mode)
     if not check.ok:
         raise PreventUpdate
-    data = params_store(check.params)
+    data = params_store(check.params, thresholds)
     return [*update_preview(svc, data, baseline_state), data]
 
 
 def register(app, actx) -> None:
     @app.callback(Output(Ids.KPI, "children"), *figure_outputs(FIGURES), Output(Ids.PARAMS, "data"),
                   Input({"type": ids.PARAM, "name": ALL}, "value"), Input(Ids.CUTOFF_MODE, "value"),
-                  Input(Ids.BASELINE, "data"), State({"type": ids.PARAM, "name": ALL}, "id"))
-    def _preview(values, cutoff_mode, baseline_state, id_list):
-        return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state)
+                  Input(Ids.BASELINE, "data"), Input(Ids.THRESHOLD_MODE, "value"),
+                  State({"type": ids.PARAM, "name": ALL}, "id"))
+    def _preview(values, cutoff_mode, baseline_state, thresholds, id_list):
+        return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state, thresholds)
 
     # after the preview has answered (it needs the CPU first: it writes PARAMS), and whenever the
     # store grew

@@ -21,7 +21,7 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.ids import Ids
 from app.jobs import JobFailed, JobRefused, run_job
-from app.services import check_params, values_of
+from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, values_of
 from app.views import context_for
 from app.views.panel import panel_check
 
@@ -64,7 +64,7 @@ def _progress_text(rec: Mapping) -> str:
 
 # ----------------------------------------------------------------------------- callback bodies
 def request_job(actx, trigger: str | None, values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str | None,
-                baseline_state: Mapping | None, current: Mapping | None = None) -> list:
+                baseline_state: Mapping | None, current: Mapping | None = None, thresholds: str | None = None) -> list:
     """[job-request (or no update), run message] for a Run click or a page without baseline runs
     (``current``: the job this page started last)."""
     records, svc = actx.records, actx.svc
@@ -87,23 +87,26 @@ def request_job(actx, trigger: str | None, values: Sequence, id_list: Sequence[M
         except JobRefused as err:
             return [no_update, str(err)]
         missing, total = svc.baseline_status()
+        n_thr = svc.threshold_missing()
         return [{"job": rec["id"], "app": actx.uid, "kind": "baseline"},
-                f"First use: building the {missing} missing baseline runs of {total} (the same as "
-                f"`tlac simulate --set {svc.case_set_name}`); the views open when they are done."]
+                f"First use: building the {missing} missing baseline runs of {total}: {missing - n_thr} of the case "
+                f"set (the same as `tlac simulate --set {svc.case_set_name}`) and {n_thr} of its held-out threshold "
+                "set (the default thresholds are fitted on them); the views open when they are done."]
     if not ready:
         return [no_update, "Not started: the baseline runs are still being built."]
     check = panel_check(values, id_list, cutoff_mode)
     if not check.ok:
         return [no_update, html.Span("Not started: invalid parameters — " + "; ".join(check.errors.values()),
                                      className="error")]
-    missing, total = svc.closed_loop_status(check.params)
+    mode = thresholds if thresholds in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE
+    missing, total = svc.closed_loop_status(check.params, mode)
     if missing == 0:
         return [no_update, f"Nothing to run: all {total} closed-loop cases of these parameters are already in the "
                            "store (shown in the views)."]
     if not svc.writable:
         return [no_update, html.Span(f"Not started: the store at {svc.store_root} is read-only.", className="error")]
     try:
-        rec = records.create("closed_loop", {"values": values_of(check.params)})
+        rec = records.create("closed_loop", {"values": values_of(check.params), "thresholds": mode})
     except JobRefused as err:
         return [no_update, html.Span(str(err), className="error")]
     return [{"job": rec["id"], "app": actx.uid, "kind": "closed_loop"},
@@ -126,9 +129,10 @@ def job_body(actx, set_progress, request: Mapping) -> list:
             actx.records.finish(job_id, "failed", "invalid parameters")
             raise JobFailed("invalid parameters: " + "; ".join(check.errors.values()))
         params = check.params
+        mode = (rec.get("payload") or {}).get("thresholds") or DEFAULT_THRESHOLD_MODE
 
         def work(progress):
-            return actx.svc.run_closed_loop(params, progress, workers=workers)
+            return actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
     t0 = time.time()
     result = run_job(actx.records, job_id, work, set_progress)
     if result["state"] == "cancelled":
@@ -196,9 +200,9 @@ def register(app, actx) -> None:
     @app.callback(Output(Ids.JOB_REQUEST, "data"), Output(Ids.RUN_MESSAGE, "children"),
                   Input(Ids.RUN, "n_clicks"), Input(Ids.BASELINE, "data"),
                   State({"type": ids.PARAM, "name": ALL}, "value"), State({"type": ids.PARAM, "name": ALL}, "id"),
-                  State(Ids.CUTOFF_MODE, "value"), State(Ids.JOB_REQUEST, "data"))
-    def _request(_n, baseline_state, values, id_list, cutoff_mode, current):
-        return request_job(actx, ctx.triggered_id, values, id_list, cutoff_mode, baseline_state, current)
+                  State(Ids.CUTOFF_MODE, "value"), State(Ids.JOB_REQUEST, "data"), State(Ids.THRESHOLD_MODE, "value"))
+    def _request(_n, baseline_state, values, id_list, cutoff_mode, current, thresholds):
+        return request_job(actx, ctx.triggered_id, values, id_list, cutoff_mode, baseline_state, current, thresholds)
 
     app.callback(
         Output(Ids.JOB_RESULT, "data"), Output(Ids.JOB_OUTCOME, "children"),

@@ -18,15 +18,20 @@ def layout(svc) -> html.Div:
     return html.Div(className="view", children=[
         figure_card("separation-scatter", "ETM vs NTM segment statistics and the thresholds",
                     "Estimated statistics per 100 s segment (what the detector can see); the threshold curves "
-                    "follow the panel. " + svc.threshold_note()),
+                    "follow the panel."),
         figure_card("separability", "Separability of ETM from NTM"),
     ])
 
 
+def _with_note(svc, state: ViewState, fd):
+    """``fd`` with where the thresholds come from (and both seed lists) in its caption."""
+    return fd._replace(caption=f"{fd.caption} {svc.threshold_note(state.thresholds)}")
+
+
 def figures(svc, state: ViewState) -> dict:
     return {
-        "separation-scatter": lambda: separation_scatter(svc.separation(), svc.thresholds(state.params),
-                                                         quantile=state.params.quantile),
+        "separation-scatter": lambda: _with_note(svc, state, separation_scatter(
+            svc.separation(), svc.thresholds(state.params, state.thresholds), quantile=state.params.quantile)),
         "separability": lambda: separability_figure(svc.separation()),
     }
 

@@ -4,8 +4,9 @@ module never leak into another), the live ``tlac app`` server for the browser te
 Playwright launch arguments for Debian's Chromium (no ``playwright install``).
 
 The small set: NTM and ETM at 12 and 14 m/s, seeds 1 and 2, direction 0, 200 s with a 50 s
-transient (8 cases, about 10 s to build with the turbulence boxes); TLAC parameters with a
-30 s short and 120 s long buffer so both buffers fill within the runs.
+transient (8 cases, about 10 s to build with the turbulence boxes); its held-out threshold set
+the same with seed 101 only (4 cases, the app's default thresholds are fitted on them); TLAC
+parameters with a 30 s short and 120 s long buffer so both buffers fill within the runs.
 """
 
 from __future__ import annotations
@@ -36,19 +37,33 @@ CHROMIUM_FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "-
 
 SMALL_SET = CaseSet(name="small", models=("NTM", "ETM"), wind_speeds=(12.0, 14.0), seeds=(1, 2),
                     directions=(0.0,), duration=200.0, transient=50.0)
+#: the held-out threshold set of the app tests (seeds disjoint from SMALL_SET's)
+SMALL_THRESHOLD_SET = CaseSet(name="small-threshold", models=("NTM", "ETM"), wind_speeds=(12.0, 14.0), seeds=(101,),
+                              directions=(0.0,), duration=200.0, transient=50.0)
 #: TLAC parameters whose buffers fill within the small set's 150 s of post-transient time
 PARAMS = TlacParams(t_bs=30.0, t_bl=120.0)
 
 
 @pytest.fixture(scope="session")
 def small_env(tmp_path_factory):
-    """A store with the baseline runs of SMALL_SET (built once), and the set's TOML file."""
+    """A store with the baseline runs of SMALL_SET and SMALL_THRESHOLD_SET (built once), and the
+    sets' TOML files (the threshold set's is found by :func:`threshold_file_of`)."""
     root = tmp_path_factory.mktemp("tlac-app")
     cache = root / "cache"
     set_file = root / "small.toml"
     set_file.write_text(dump_toml(SMALL_SET), encoding="utf-8")
-    ensure_runs(Store(cache), default_setup(), SMALL_SET.cases(), cache_dir=cache)
-    return SimpleNamespace(root=root, cache=cache, set_file=set_file, case_set=SMALL_SET, params=PARAMS)
+    thr_file = threshold_file_of(set_file)
+    thr_file.write_text(dump_toml(SMALL_THRESHOLD_SET), encoding="utf-8")
+    store = Store(cache)
+    ensure_runs(store, default_setup(), SMALL_THRESHOLD_SET.cases(), cache_dir=cache)
+    ensure_runs(store, default_setup(), SMALL_SET.cases(), cache_dir=cache)
+    return SimpleNamespace(root=root, cache=cache, set_file=set_file, thr_file=thr_file, case_set=SMALL_SET,
+                           threshold_set=SMALL_THRESHOLD_SET, params=PARAMS)
+
+
+def threshold_file_of(set_file: Path) -> Path:
+    """The held-out threshold set's TOML next to a case set's (``small.toml``: ``small-threshold.toml``)."""
+    return Path(set_file).with_name(f"{Path(set_file).stem}-threshold.toml")
 
 
 def clone_store(src: Path, dst: Path) -> Path:
@@ -92,7 +107,7 @@ def start_app(cache: Path, set_file: Path, log: Path, *extra: str, timeout: floa
     script = Path(sys.executable).with_name("tlac")
     tlac = [str(script)] if script.exists() else [sys.executable, "-m", "tlac_core.cli"]
     cmd = [*tlac, "app", "--host", "127.0.0.1", "--port", str(port), "--cache-dir", str(cache),
-           "--set", str(set_file), *extra]
+           "--set", str(set_file), "--threshold-set", str(threshold_file_of(set_file)), *extra]
     out = open(log, "w")  # noqa: SIM115 - closed with the process
     proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
     url, deadline = f"http://127.0.0.1:{port}/", time.time() + timeout

@@ -39,15 +39,16 @@ def panel_of(values: dict) -> tuple[list, str]:
     return vals, "auto" if values.get("cutoff") is None else "value"
 
 
-def store_of(params: TlacParams) -> dict:
-    return {"values": values_of(params), "digest": params_digest(params)}
+def store_of(params: TlacParams, thresholds: str = "held-out") -> dict:
+    return {"values": values_of(params), "digest": params_digest(params), "thresholds": thresholds}
 
 
 @pytest.fixture(scope="module")
 def actx(env, tmp_path_factory):
-    svc = Services(env.cache, str(env.set_file), n_boot=20)
+    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
     records = JobRecords(tmp_path_factory.mktemp("jobs") / "status", max_jobs=1, timeout_s=600)
-    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), warm_up=False)
+    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), threshold_set=str(env.thr_file),
+                           warm_up=False)
     return AppContext(svc=svc, records=records, settings=settings, uid="test")
 
 
@@ -218,12 +219,13 @@ def test_run_job_limit_progress_and_store_version(actx, env):
 
 
 def test_first_use_requests_a_baseline_build_once(env, tmp_path):
-    svc = Services(tmp_path / "empty", str(env.set_file))
+    svc = Services(tmp_path / "empty", str(env.set_file), threshold_set=str(env.thr_file))
     records = JobRecords(tmp_path / "status")
     ctx = AppContext(svc, records, AppSettings(warm_up=False), "first")
     state = {"ready": False, "missing": 8, "total": 8}
     request, msg = run.request_job(ctx, None, [], [], None, state)
-    assert request["kind"] == "baseline" and "8 missing baseline runs" in msg
+    assert request["kind"] == "baseline" and "12 missing baseline runs" in msg
+    assert "8 of the case set" in msg and "4 of its held-out threshold set" in msg
     with pytest.raises(PreventUpdate):  # this page's own build: nothing to say
         run.request_job(ctx, Ids.BASELINE, [], [], None, {**state, "missing": 4}, current=request)
     again, msg2 = run.request_job(ctx, None, [], [], None, state)  # another page opened meanwhile
@@ -365,7 +367,8 @@ def test_tlac_app_parser_defaults():
 def test_create_app_serving_settings(env):
     from app.main import create_app
 
-    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file), warm_up=False))
+    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file),
+                                 threshold_set=str(env.thr_file), warm_up=False))
     client = app.server.test_client()
     r = client.get("/")
     csp = r.headers["Content-Security-Policy"]

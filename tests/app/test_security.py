@@ -14,7 +14,8 @@ from app.settings import AppSettings
 
 @pytest.fixture(scope="module")
 def client(env):
-    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file), warm_up=False))
+    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file),
+                                 threshold_set=str(env.thr_file), warm_up=False))
     return app.server.test_client()
 
 

@@ -18,6 +18,7 @@ from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError, field_specs
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store
+from tlac_core.workflow.evaluation import held_out_cases
 from tlac_core.workflow.reports import tlac_report
 from tlac_core.workflow.runs import load_runs
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac
@@ -25,7 +26,7 @@ from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac
 
 @pytest.fixture(scope="module")
 def svc(env):
-    return Services(env.cache, str(env.set_file), n_boot=20)
+    return Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -100,23 +101,49 @@ def test_upload_decoding_limits_size_and_kind():
 
 # ----------------------------------------------------------------------------- baseline and preview
 def test_baseline_status_of_the_built_and_of_an_empty_store(svc, env, tmp_path):
-    assert svc.baseline_status() == (0, 8)
+    # the first-use build: the 8 cases of the set and the 4 of its held-out threshold set
+    assert svc.baseline_status() == (0, 12)
     assert svc.baseline_ready()
-    empty = Services(tmp_path / "empty", str(env.set_file))
-    assert empty.baseline_status() == (8, 8) and not empty.baseline_ready()
+    empty = Services(tmp_path / "empty", str(env.set_file), threshold_set=str(env.thr_file))
+    assert empty.baseline_status() == (12, 12) and not empty.baseline_ready()
     with pytest.raises(BaselineMissing) as err:
         empty.baseline()
     assert (err.value.missing, err.value.total) == (8, 8)
+    with pytest.raises(BaselineMissing) as err:
+        empty.threshold_baseline()
+    assert (err.value.missing, err.value.total) == (4, 4)
 
 
-def test_preview_equals_tlac_core_called_directly(svc, env):
+def test_the_default_threshold_set_is_tlac_cores_and_a_shared_seed_is_refused(env, tmp_path):
+    default = Services(tmp_path / "s", str(env.set_file))
+    assert default.threshold_cases == held_out_cases(env.case_set.cases())
+    assert set(default.threshold_seeds()).isdisjoint(default.seeds())
+    assert default.threshold_seeds("in-sample") == default.seeds() == [1, 2]
+    with pytest.raises(ConfigError, match="threshold_cases"):
+        Services(tmp_path / "s", str(env.set_file), threshold_set=str(env.set_file))
+
+
+def test_the_threshold_note_lists_both_seed_lists_and_labels_in_sample(svc):
+    held = svc.threshold_note()
+    assert "held out" in held and "seeds 101" in held and "evaluated on seeds 1, 2" in held
+    inside = svc.threshold_note("in-sample")
+    assert "in-sample" in inside and "optimistic" in inside and "101" not in inside
+    with pytest.raises(ConfigError, match="thresholds"):
+        svc.threshold_note("heldout")
+
+
+@pytest.mark.parametrize("mode", ["held-out", "in-sample"])
+def test_preview_equals_tlac_core_called_directly(svc, env, mode):
+    """Held out: cut-off and thresholds from the threshold set's runs, replayed on the evaluated
+    set's (as run_tlac does); in-sample: both from the evaluated runs."""
     p = env.params
-    pv = svc.preview(p)
+    pv = svc.preview(p, mode)
     base = load_runs(Store(env.cache), default_setup(), env.case_set.cases())
-    f_c = auto_cutoff(base)
-    thr = compute_thresholds(base, p, f_c)
+    source = base if mode == "in-sample" else load_runs(Store(env.cache), default_setup(), env.threshold_set.cases())
+    f_c = auto_cutoff(source)
+    thr = compute_thresholds(source, p, f_c)
     direct = replay(base, p, thr.table, f_c, default_setup().turbine.generator.rated_power)
-    assert pv.cutoff == pytest.approx(f_c) and pv.cutoff_auto
+    assert pv.cutoff == pytest.approx(f_c) and pv.cutoff_auto and pv.threshold_mode == mode
     assert pv.thresholds.table == thr.table
     np.testing.assert_array_equal(pv.replay.power_setpoint, direct.power_setpoint)
     assert pv.replay.by_dlc == direct.by_dlc
@@ -154,9 +181,9 @@ def ran(svc, env):
 
 def test_run_stores_the_closed_loop_under_the_setup_of_prepare_tlac(svc, env, ran):
     result, reports = ran
-    base = load_runs(Store(env.cache), default_setup(), env.case_set.cases())
-    expected = prepare_tlac(env.params, default_setup(), base).setup
-    assert result["setup"] == expected.digest and result["computed"] == 8
+    thr_base = load_runs(Store(env.cache), default_setup(), env.threshold_set.cases())
+    expected = prepare_tlac(env.params, default_setup(), thr_base).setup  # held-out: the default
+    assert result["setup"] == expected.digest and result["computed"] == 8 and result["thresholds"] == "held-out"
     done = [d for d, _ in reports]
     assert done == sorted(done) and reports[-1] == (8, 8)
     assert svc.closed_loop_status(env.params) == (0, 8)
@@ -169,7 +196,7 @@ def test_run_stores_the_closed_loop_under_the_setup_of_prepare_tlac(svc, env, ra
 
 
 def test_a_new_process_finds_the_run_in_the_store(env, ran):
-    fresh = Services(env.cache, str(env.set_file), n_boot=0)
+    fresh = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=0)
     assert fresh.closed_loop_status(env.params) == (0, 8)
     assert fresh.closed_loop(env.params) is not None
     assert fresh.closed_loop(dataclasses.replace(env.params, p_lim=0.6)) is None
@@ -204,10 +231,11 @@ def test_history_lists_the_run_with_its_parameters_and_report(svc, env, ran):
     assert row["tower_fa_reduction_pct"] == pytest.approx(-rep["load_change_pct"]["tower_fa"]["p0.01"])
     assert bool(row["pareto"])  # alone on the plot, nothing dominates it
     assert svc.params_of_setup(row["setup"]) == env.params
+    assert row["thresholds"] == "held-out" == svc.mode_of_setup(row["setup"])
 
 
 def test_warm_up_fills_the_memos(env):
-    fresh = Services(env.cache, str(env.set_file), n_boot=0)
+    fresh = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=0)
     fresh.warm_up()
-    assert fresh._preview.peek(services.params_key(TlacParams())) is not None
+    assert fresh._preview.peek(("held-out", services.params_key(TlacParams()))) is not None
     assert fresh._one.peek("coherence") is not None
