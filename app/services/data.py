@@ -29,6 +29,8 @@ from typing import Any
 
 import pandas as pd
 
+from app.services.errors import BaselineMissing
+from app.services.history import HistoryMixin
 from app.services.memo import Memo
 from app.services.params import params_key
 from tlac_core.analysis.coherence import estimation_coherence
@@ -38,17 +40,16 @@ from tlac_core.analysis.estimation_error import estimation_errors
 from tlac_core.analysis.exceedance import compare, exceedance, extremes
 from tlac_core.analysis.replay import replay
 from tlac_core.analysis.separation import separation
-from tlac_core.analysis.sweep import tradeoff_table
 from tlac_core.analysis.thresholds import compute_thresholds
 from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
-from tlac_core.schema import ConfigError, from_dict, to_dict
+from tlac_core.schema import ConfigError
 from tlac_core.simulation.cases import CaseSet, resolve_case_set
 from tlac_core.simulation.runner import DEFAULT_BATCH
 from tlac_core.simulation.setup import default_setup
-from tlac_core.store import Store, StoreError
+from tlac_core.store import Store
 from tlac_core.workflow.evaluation import THRESHOLD_MODES, check_disjoint, held_out_cases, seeds_of, setup_covering
-from tlac_core.workflow.reports import report_row, tlac_report
+from tlac_core.workflow.reports import tlac_report
 from tlac_core.workflow.runs import ensure_runs, load_runs
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
 
@@ -60,14 +61,6 @@ DEFAULT_THRESHOLD_MODE = "held-out"
 
 #: Exceedance probabilities (per 100 s segment) offered for the load-change table.
 EXCEEDANCE_PROBABILITIES = (0.1, 0.05, 0.01, 0.001)
-
-
-class BaselineMissing(Exception):
-    """The baseline runs of the case set are not (all) in the store yet."""
-
-    def __init__(self, missing: int, total: int):
-        super().__init__(f"{missing} of {total} baseline runs are missing")
-        self.missing, self.total = missing, total
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -137,7 +130,7 @@ def _executor(workers: int):
         yield ex
 
 
-class Services:
+class Services(HistoryMixin):
     """The data of one case set in one store, for one app process.
 
     ``cache_dir`` None is tlac_core's default store (``$TLAC_CACHE_DIR`` or ``cached_runs/``);
@@ -443,74 +436,6 @@ class Services:
         return self._reports.get((cl.setup_digest, n_boot), lambda: tlac_report(
             cl.baseline, cl.tlac, turbine_class=self.case_set.turbine_class, threshold_mode=m,
             threshold_seeds=self.threshold_seeds(m), evaluation_seeds=self.seeds(), n_boot=n_boot))
-
-    def _stored_tlac_params(self) -> dict[str, TlacParams]:
-        """Setup digest -> parameters of every TLAC setup with stored runs of this set's cases."""
-        labels = set(self.case_labels())
-        by_setup: dict[str, list[str]] = {}
-        for row in self.store.entries():
-            s = row.get("summary") or {}
-            if s.get("controller") == "tlac" and s.get("label") in labels and s.get("setup"):
-                by_setup.setdefault(s["setup"], []).append(row["key"])
-        out = {}
-        for digest, keys in by_setup.items():
-            if len(set(keys)) < len(labels):
-                continue
-            entry = self.store.get(keys[0])
-            tl = (entry.meta.get("setup") or {}).get("tlac") if entry is not None else None
-            if not isinstance(tl, dict):
-                continue
-            try:
-                out[digest] = from_dict(TlacParams, tl, edge=False)
-            except ConfigError:
-                continue  # written by another version of the parameters
-        return out
-
-    def history(self) -> pd.DataFrame:
-        """Every closed-loop TLAC parameter set of this case set in the store: its parameters, the
-        load changes, energy losses and derated fractions, and ``pareto`` (AEP loss vs tower-bottom
-        reduction at probability 0.01). Empty before the first closed-loop run."""
-        rows = []
-        for digest, params in self._stored_tlac_params().items():
-            mode = self.mode_of_setup(digest, params)
-            if mode is None:
-                continue  # run on another baseline (other turbine, model version or case set)
-            try:
-                if self.closed_loop(params, mode) is None:
-                    continue
-            except (ConfigError, StoreError, BaselineMissing):
-                continue
-            row = {"setup": digest, **to_dict(params), "cutoff_hz": self.prepared(params, mode).cutoff,
-                   "tower_fa_reduction_pct": None, "energy_loss_aep_pct": None, "note": "", "thresholds": mode}
-            try:
-                rep = self.report(params, mode)
-            except ConfigError as err:  # e.g. an AEP weighting needs two NTM wind speeds
-                row["note"] = str(err)
-                rows.append(row)
-                continue
-            row.update(report_row(rep))
-            rows.append(row)
-        if not rows:
-            return pd.DataFrame()
-        return tradeoff_table(rows).sort_values("setup").reset_index(drop=True)
-
-    def params_of_setup(self, digest: str) -> TlacParams | None:
-        """The parameters of a stored TLAC setup (a History row), or None."""
-        return self._stored_tlac_params().get(digest)
-
-    def mode_of_setup(self, digest: str, params: TlacParams | None = None) -> str | None:
-        """The threshold mode whose setup of ``params`` (default: the stored ones) is ``digest``,
-        or None when neither is (a run on another baseline)."""
-        params = params if params is not None else self.params_of_setup(digest)
-        if params is None:
-            return None
-        for mode in THRESHOLD_MODES:
-            try:
-                if self.setup_digest(params, mode) == digest:
-                    return mode
-            except (ConfigError, StoreError, BaselineMissing):
-                continue
-        return None
 
     # ------------------------------------------------------------------ start-up
     def warm_up(self, stage: str = "all") -> None:

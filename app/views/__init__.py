@@ -96,10 +96,12 @@ def register_all(app, ctx: AppContext) -> None:
         history,
         panel,
         preview,
+        result,
         run,
         separation,
     )
 
     CONTEXTS[ctx.uid] = ctx
-    for module in (panel, preview, run, estimation, separation, closed_loop, exceedance, energy, history, exports):
+    for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
+                   exports):
         module.register(app, ctx)

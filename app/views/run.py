@@ -22,7 +22,7 @@ from app import ids
 from app.ids import Ids
 from app.jobs import JobFailed, JobRefused, run_job
 from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, values_of
-from app.views import context_for
+from app.views import context_for, result
 from app.views.panel import panel_check
 
 __all__ = ["layout", "first_use_banner", "request_job", "job_body", "job_error", "cancel_job", "watch_jobs", "register"]
@@ -38,6 +38,7 @@ def layout() -> html.Div:
                 html.Progress(id=Ids.PROGRESS, value="0", max="1", **{"aria-label": "job progress"}),
                 html.Span(id=Ids.PROGRESS_LABEL, className="progress-label")]),
         ]),
+        result.layout(),
         html.Div(id=Ids.CLOSED_LOOP_STATUS, className="closed-loop-status"),
         html.Div(id=Ids.RUN_MESSAGE, className="run-message", role="alert"),
         html.Div(id=Ids.JOB_OUTCOME, className="job-outcome", role="alert"),

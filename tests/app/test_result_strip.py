@@ -1,0 +1,117 @@
+"""The result strip next to Run: its rows against tlac_core's report computed directly from the
+stored runs, the preview's prediction beside them, and the change against the reference set
+(default: the set run before). Two closed-loop runs of the small set: the held-out default, then
+the same parameters with in-sample thresholds (a second setup)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from app.ids import Ids
+from app.jobs import JobRecords
+from app.services import Services, values_of
+from app.settings import AppSettings
+from app.views import AppContext, result, run
+from app.views.panel import params_store
+from tests.app.test_callbacks import ID_LIST, READY, panel_of
+from tlac_core.simulation.setup import default_setup
+from tlac_core.store import Store
+from tlac_core.workflow.reports import tlac_report
+from tlac_core.workflow.runs import load_runs
+from tlac_core.workflow.tlac import prepare_tlac
+
+
+def _report(rows: list[dict], what: str) -> dict:
+    return next(r for r in rows if r["what"] == what)
+
+
+def test_strip_rows_of_hand_made_reports():
+    rep = {"load_change_pct": {"tower_fa": {"p0.01": -4.0}}, "ci90_pct": {"tower_fa": {"p0.01": [-6.0, -1.5]}},
+           "significant": {"tower_fa": {"p0.01": True}}, "energy_loss_pct": {"ntm": 1.25, "etm": 3.0, "aep": 0.9},
+           "derated_fraction": {"ntm": 0.05, "etm": 0.25}, "del_change_pct": {"tower_fa": -2.0},
+           "del_ci90_pct": {"tower_fa": [-3.0, 0.5]}}
+    ref = {"load_change_pct": {"tower_fa": {"p0.01": -1.0}}, "energy_loss_pct": {"ntm": 0.5},
+           "derated_fraction": {"ntm": 0.02}}
+    rows = result.strip_rows(rep, {"derated_ntm": 0.04, "energy_ntm_pct": 1.1}, ref)
+    tower = _report(rows, "tower-bottom fore-aft extreme, p = 0.01")
+    assert (tower["value"], tower["ci"], tower["significant"], tower["reference"]) == (-4.0, [-6.0, -1.5], True, -1.0)
+    assert tower["change"] == pytest.approx(-3.0)
+    assert _report(rows, "tower-bottom fore-aft DEL")["significant"] is False  # -3 … +0.5 includes 0
+    ntm = _report(rows, "energy loss NTM")
+    assert (ntm["value"], ntm["predicted"], ntm["change"]) == (1.25, 1.1, pytest.approx(0.75))
+    der = _report(rows, "derated time NTM")
+    assert der["value"] == pytest.approx(5.0) and der["predicted"] == pytest.approx(4.0)
+    assert der["change"] == pytest.approx(3.0)
+    flap = _report(rows, "blade-root flap extreme, p = 0.01")
+    assert flap["value"] is None and flap["change"] is None
+    assert _report(result.strip_rows(rep), "energy loss ETM")["change"] is None  # no reference
+
+
+@pytest.fixture(scope="module")
+def actx(env, tmp_path_factory):
+    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+    records = JobRecords(tmp_path_factory.mktemp("jobs") / "status", max_jobs=1, timeout_s=600)
+    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), threshold_set=str(env.thr_file),
+                           warm_up=False, job_workers=1)
+    return AppContext(svc=svc, records=records, settings=settings, uid="strip")
+
+
+def _run(actx, params, mode):
+    vals, cutoff_mode = panel_of(values_of(params))
+    request, _ = run.request_job(actx, Ids.RUN, vals, ID_LIST, cutoff_mode, READY, thresholds=mode)
+    out, _ = run.job_body(actx, lambda _p: None, request)
+    assert out["state"] == "done" and out["thresholds"] == mode
+    return out["setup"]
+
+
+def _text(component) -> str:
+    return str(component)
+
+
+def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_previous_run(actx, env):
+    params = dataclasses.replace(env.params, p_lim=0.7)
+    held = params_store(params, "held-out")
+    before, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    assert "No closed-loop run" in before
+    first = _run(actx, params, "held-out")
+    second = _run(actx, params, "in-sample")
+    assert first != second
+
+    store, setup = Store(env.cache), default_setup()
+    base = load_runs(store, setup, env.case_set.cases())
+    thr_base = load_runs(store, setup, env.threshold_set.cases())
+    direct = {}
+    for mode, source in (("held-out", thr_base), ("in-sample", base)):
+        prep = prepare_tlac(params, setup, source)
+        tl = load_runs(store, prep.setup, env.case_set.cases())
+        direct[mode] = tlac_report(base, tl, n_boot=20)
+    assert direct["held-out"]["load_change_pct"] != direct["in-sample"]["load_change_pct"]
+
+    # the in-sample set (run last): its reference is the held-out run before it
+    content, options = result.result_strip(actx.svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
+    assert [o["value"] for o in options] == [result.PREVIOUS, first]
+    rows = result.strip_rows(actx.svc.report(params, "in-sample", intervals=True),
+                             actx.svc.preview(params, "in-sample").summary, actx.svc.report(params, "held-out"))
+    tower = _report(rows, "tower-bottom fore-aft extreme, p = 0.01")
+    d_in, d_held = direct["in-sample"], direct["held-out"]
+    assert tower["value"] == pytest.approx(d_in["load_change_pct"]["tower_fa"]["p0.01"])
+    assert tower["ci"] == pytest.approx(d_in["ci90_pct"]["tower_fa"]["p0.01"])
+    assert tower["change"] == pytest.approx(d_in["load_change_pct"]["tower_fa"]["p0.01"]
+                                            - d_held["load_change_pct"]["tower_fa"]["p0.01"])
+    aep = _report(rows, "energy loss, AEP-weighted")
+    assert aep["value"] == pytest.approx(d_in["energy_loss_pct"]["aep"])
+    der = _report(rows, "derated time ETM")
+    assert der["value"] == pytest.approx(100 * d_in["derated_fraction"]["etm"])
+    pv = actx.svc.preview(params, "in-sample").summary
+    assert der["predicted"] == pytest.approx(100 * pv["derated_etm"])
+    text = _text(content)
+    assert f"setup {first}" in text and f"Setup {second}" in text and "thresholds in-sample" in text
+    assert f"{tower['value']:+.2f}" in text and f"{tower['change']:+.2f}" in text
+
+    # the held-out set was run first: "previous" falls back to the latest other run; an explicit pick wins
+    content, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    assert f"reference setup {second}" in _text(content)
+    content, _ = result.result_strip(actx.svc, held, second, READY)
+    assert f"reference setup {second}" in _text(content)
