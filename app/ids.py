@@ -28,6 +28,7 @@ class Ids(StrEnum):
     PANEL = "panel"
     CUTOFF_MODE = "cutoff-mode"
     THRESHOLD_MODE = "threshold-mode"  #: held-out (default) or in-sample thresholds
+    Q_READOUT = "quantile-readout"  #: the q slider's numeric value
     THRESHOLD_NOTE = "threshold-note"  #: where the thresholds come from, with both seed lists
     RESULT_STRIP = "result-strip"  #: the closed-loop outcome of the current set next to Run
     REFERENCE_SET = "reference-set"  #: the set the result strip compares with

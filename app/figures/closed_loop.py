@@ -192,6 +192,8 @@ def closed_loop_timeseries(baseline: RunData, tlac: RunData | None, case: int) -
             seen.add(group)
             data[col] = values
         fig.update_yaxes(title_text=f"{title}<br>[{disp}]", row=n, col=1, title_font=dict(size=11))
+        if key == "power_setpoint":  # a set-point lives in (0, 1]: autoscale ran the axis to 2
+            fig.update_yaxes(range=[0.0, 1.05], row=n, col=1)
     fig.update_xaxes(title_text="time [s]", row=len(rows), col=1)
     transient = float(baseline.cases["transient"].iloc[i])
     if transient > 0:

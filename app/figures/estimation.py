@@ -98,8 +98,8 @@ def estimation_timeseries(runs: RunData, case: int) -> FigureData:
         hovermode="x unified",
     )
     caption = (
-        f"{label}: the rotor-averaged wind speed and linear shears of the wind field (solid) against the "
-        "estimator's values from the blade-root moments (dashed), on one time axis. The grey band is the "
+        f"{label}: the rotor-averaged wind speed and linear shears of the wind field (black) against the "
+        "estimator's values from the blade-root moments (blue), on one time axis. The grey band is the "
         f"first {transient:g} s start-up transient, left out of every statistic."
     )
     return FigureData(fig, pd.DataFrame(data), caption)

@@ -251,7 +251,7 @@ def load_change_table(compare_table: pd.DataFrame) -> FigureData:
                     data["change_MNm"],
                     data["change_percent"],
                 ],
-                format=[None, "g", ".3f", ".3f", "+.3f", "+.2f"],
+                format=[None, "~g", ".3f", ".3f", "+.3f", "+.2f"],
                 font=dict(
                     color=[[COLORS["text"]] * len(data)] * 5
                     + [

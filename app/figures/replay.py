@@ -110,7 +110,7 @@ def replay_summary(
     fig.update_yaxes(title_text="[% of post-transient time / energy]", rangemode="tozero", row=1, col=2)
     apply(
         fig,
-        f"Replay preview (open loop on the baseline runs, {replay.elapsed_s:.2f} s)",
+        "Replay preview (open loop on the baseline runs)",
         height=400,
         panel_titles=True,
         barmode="group",
@@ -201,7 +201,7 @@ def replay_timeseries(replay: ReplayResult, runs: RunData, case: int) -> FigureD
         row=3,
         col=1,
     )
-    fig.update_yaxes(title_text="P<sub>sp</sub> [-]", row=3, col=1)
+    fig.update_yaxes(title_text="P<sub>sp</sub> [-]", range=[0.0, 1.05], row=3, col=1)
     fig.update_xaxes(title_text="time [s]", row=3, col=1)
     data["power_setpoint"] = replay.power_setpoint[i]
     data["demand"] = replay.demand[i]

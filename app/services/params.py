@@ -17,7 +17,7 @@ from tlac_core.schema import ConfigError, canonical_json, dump_toml, field_specs
 
 __all__ = ["PANEL_ORDER", "ParamField", "ParamCheck", "param_fields", "default_values", "values_of", "check_params",
            "params_digest", "params_toml", "params_from_toml", "decode_upload", "params_key", "preset_names",
-           "preset_values", "preset_name"]
+           "preset_values", "preset_name", "friendly"]
 
 #: Order of the parameters in the control panel (every TlacParams field appears once).
 PANEL_ORDER = ("quantile", "population", "statistics", "p_lim", "ub_mode", "ub_factor", "ub_mean", "ub_std",
@@ -102,6 +102,12 @@ def values_of(params: TlacParams) -> dict[str, Any]:
     return {name: getattr(params, name) for name in PANEL_ORDER}
 
 
+def friendly(err: ConfigError) -> str:
+    """A ConfigError as the panel says it: the field, the value refused, what is accepted."""
+    shown = f"{err.value:g}" if isinstance(err.value, float) else repr(err.value)
+    return f"{err.field}: {shown} is not accepted; allowed: {err.allowed}"
+
+
 def check_params(values: Mapping[str, Any]) -> ParamCheck:
     """Build TlacParams from the panel's values, collecting one error per offending field.
 
@@ -117,7 +123,7 @@ def check_params(values: Mapping[str, Any]) -> ParamCheck:
     for k, v in values.items():
         if v is None or (isinstance(v, str) and not v.strip()):
             if not specs[k].optional:  # an empty or unparsable number box
-                errors[k] = str(ConfigError(k, None, specs[k].allowed()))
+                errors[k] = f"{k}: empty or not a number; allowed: {specs[k].allowed()}"
                 if k in defaults:
                     data[k] = defaults[k]
             continue
@@ -128,9 +134,9 @@ def check_params(values: Mapping[str, Any]) -> ParamCheck:
         except ConfigError as err:
             field = err.field.split(".")[0].split("[")[0]
             if field in errors or field not in PANEL_ORDER:
-                errors.setdefault(field, str(err))
+                errors.setdefault(field, friendly(err))
                 break
-            errors[field] = str(err)
+            errors[field] = friendly(err)
             if field in defaults:
                 data[field] = defaults[field]
             else:
@@ -145,10 +151,12 @@ def params_digest(params: TlacParams) -> str:
     return hashlib.sha256(canonical_json(params).encode()).hexdigest()[:12]
 
 
-def params_toml(params: TlacParams) -> str:
-    """The parameter set as a TOML file (``tlac simulate --controller tlac --params FILE``)."""
+def params_toml(params: TlacParams, set_name: str | None = None, about: str = "") -> str:
+    """The parameter set as a TOML file (``tlac simulate --controller tlac --params FILE``);
+    ``set_name`` (the app's name of the set: its setup digest) and ``about`` go into a comment."""
+    name = f"# setup {set_name}{f' ({about})' if about else ''}\n" if set_name else ""
     return ("# TLAC parameters (tlac app); use with: tlac simulate --controller tlac --params FILE\n"
-            f"# parameter digest {params_digest(params)}\n" + dump_toml(params))
+            + name + dump_toml(params))
 
 
 def params_from_toml(text: str) -> TlacParams:

@@ -34,7 +34,7 @@ from app.services import (
 from app.services.memo import Memo
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
-           "modebar_config", "memoised", "FORMAT_TITLES", "BASELINE_ONLY"]
+           "modebar_config", "memoised", "set_name", "FORMAT_TITLES", "BASELINE_ONLY"]
 
 log = logging.getLogger("tlac.app")
 
@@ -77,6 +77,17 @@ def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabi
     return ViewState(params, params_digest(params), _case(est_case), _case(cl_case), probs,
                      hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None,
                      mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
+
+
+def set_name(svc, state: ViewState) -> str:
+    """The one name of the page's parameter set wherever it shows (status line, History, result
+    strip, TOML, export and modebar file names): the setup digest of its parameters and threshold
+    mode on this baseline, which names its stored runs. Before the baseline runs exist (no setup
+    yet): the parameter digest."""
+    try:
+        return svc.setup_digest(state.params, state.thresholds)
+    except (BaselineMissing, ConfigError, StoreError):
+        return state.digest
 
 
 def modebar_config(name: str, digest: str) -> dict:
@@ -160,4 +171,4 @@ def display(view: str, figures: Callable, svc, active: str | None, baseline_stat
     if active != view or not (baseline_state or {}).get("ready"):
         raise PreventUpdate
     names = ids.VIEWS[view]
-    return render(memoised(svc, state, figures(svc, state)), names, state.digest)
+    return render(memoised(svc, state, figures(svc, state)), names, set_name(svc, state))

@@ -15,7 +15,7 @@ from app.exports import data_csv, figure_html, figure_image
 from app.figures.common import export_name
 from app.ids import Ids
 from app.views import figure_builders
-from app.views.common import guarded, make_state, memoised, modebar_config
+from app.views.common import guarded, make_state, memoised, modebar_config, set_name
 
 __all__ = ["export_figure", "register", "FIGURE_VIEW", "MIME"]
 
@@ -34,11 +34,12 @@ def export_figure(svc, trigger: Mapping | None, clicks, params_data, est_case=No
         raise PreventUpdate
     state = make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b)
     fd = guarded(memoised(svc, state, figure_builders()[FIGURE_VIEW[name]](svc, state))[name])
-    filename = export_name(name, state.digest, fmt)
+    label = set_name(svc, state)
+    filename = export_name(name, label, fmt)
     if fmt == "csv":
         return [dcc.send_string(data_csv(fd.data), filename, type=MIME[fmt]), f"Saved {filename}."]
     if fmt == "html":
-        return [dcc.send_string(figure_html(fd.figure, modebar_config(name, state.digest)), filename, type=MIME[fmt]),
+        return [dcc.send_string(figure_html(fd.figure, modebar_config(name, label)), filename, type=MIME[fmt]),
                 f"Saved {filename}."]
     data = image(fd.figure, fmt)
     if data is None:

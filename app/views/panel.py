@@ -18,6 +18,7 @@ from app.ids import Ids
 from app.services import (
     DEFAULT_THRESHOLD_MODE,
     THRESHOLD_MODES,
+    BaselineMissing,
     ConfigError,
     ParamCheck,
     check_params,
@@ -58,9 +59,12 @@ _ON = "on"
 def _control(f, value):
     pid = ids.param(f.name)
     if f.name == "quantile":
-        return dcc.Slider(id=pid, min=f.lo, max=f.hi, step=0.001, value=value, updatemode="mouseup",
-                          marks={v: f"{v:g}" for v in (0.5, 0.7, 0.9, 0.999)},
-                          tooltip={"placement": "bottom", "always_visible": False}, className="param-slider")
+        return html.Div(className="slider-with-readout", children=[
+            dcc.Slider(id=pid, min=f.lo, max=f.hi, step=0.001, value=value, updatemode="mouseup",
+                       marks={v: f"{v:g}" for v in (0.5, 0.7, 0.9, 0.999)},
+                       tooltip={"placement": "bottom", "always_visible": False}, className="param-slider"),
+            html.Output(quantile_readout(value), id=Ids.Q_READOUT, className="slider-readout",
+                        **{"aria-live": "polite"})])
     if f.kind == "choice":
         return dcc.RadioItems(id=pid, options=[{"label": str(c), "value": c} for c in f.choices], value=value,
                               inline=True, className="param-radio")
@@ -75,6 +79,11 @@ def _control(f, value):
                            options=[{"label": "auto (coherence 0.5)", "value": "auto"},
                                     {"label": "value", "value": "value"}], className="param-radio"), box])
     return box
+
+
+def quantile_readout(value) -> str:
+    """The q slider's value as a number beside it."""
+    return f"q = {value:.3f}" if isinstance(value, int | float) else "q = –"
 
 
 def _row(f, value) -> html.Div:
@@ -128,7 +137,8 @@ def layout(values: Mapping | None = None, upload_max_bytes: int = 64 * 1024, thr
                         title="the parameter set as a file for tlac simulate --controller tlac --params"),
             dcc.Upload(id=Ids.UPLOAD, children=html.Button("Upload TOML", className="secondary", type="button"),
                        accept=".toml,text/plain,application/toml", multiple=False, className="upload",
-                       max_size=upload_max_bytes),
+                       # the server checks the size and says so (the browser would drop a file silently)
+                       max_size=8 * upload_max_bytes),
         ]),
         html.Div(id=Ids.UPLOAD_MESSAGE, className="upload-message", role="status"),
         dcc.Download(id=Ids.TOML_DOWNLOAD),
@@ -184,7 +194,7 @@ def _values_for(id_list: Sequence[Mapping], values: Mapping) -> tuple[list, str]
 
 
 def load_panel(trigger: str | None, contents: str | None, id_list: Sequence[Mapping], max_bytes: int,
-               history_params=None) -> list:
+               history_params=None, history_name: str | None = None) -> list:
     """[control values, cut-off mode, upload message] after Reset, a preset button, an upload or
     History's load."""
     if isinstance(trigger, Mapping) and trigger.get("type") == ids.PRESET:
@@ -201,22 +211,38 @@ def load_panel(trigger: str | None, contents: str | None, id_list: Sequence[Mapp
         try:
             params = params_from_toml(decode_upload(contents, max_bytes))
         except ConfigError as err:
-            return [[no_update] * len(id_list), no_update, html.Span(f"Upload rejected: {err}", className="error")]
+            return [[no_update] * len(id_list), no_update, html.Span(upload_error(err), className="error")]
         vals, mode = _values_for(id_list, values_of(params))
-        return [vals, mode, f"Loaded the uploaded parameter set ({params_digest(params)})."]
+        return [vals, mode, "Loaded the uploaded parameter set (its setup name is on the status line)."]
     if trigger == Ids.HIST_LOAD and history_params is not None:
         vals, mode = _values_for(id_list, values_of(history_params))
-        return [vals, mode, f"Loaded the parameter set of the History run ({params_digest(history_params)})."]
+        name = f" setup {history_name}" if history_name else ""
+        return [vals, mode, f"Loaded the parameter set of the History run{name}."]
     raise PreventUpdate
 
 
-def download_toml(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str | None) -> list:
-    """[the TOML download (or no update), the panel message]."""
+def upload_error(err: ConfigError) -> str:
+    """The upload's refusal in the engineer's words (what is wrong, what is accepted)."""
+    if err.field == "file":
+        return f"Upload rejected: the file is {err.value}; accepted: {err.allowed}."
+    return f"Upload rejected: {err.field} is {err.value!r} in the file; allowed: {err.allowed}."
+
+
+def download_toml(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: str | None, name_of=None,
+                  thresholds: str | None = None) -> list:
+    """[the TOML download (or no update), the panel message]; ``name_of(params, thresholds)``
+    gives the set's one name (the setup digest; default: the parameter digest)."""
     check = panel_check(values, id_list, cutoff_mode)
     if not check.ok:
         return [no_update, "Not downloaded: fix the invalid values first."]
-    name = f"tlac-params-{params_digest(check.params)}.toml"
-    return [dcc.send_string(params_toml(check.params), name, type="application/toml"), ""]
+    mode = thresholds if thresholds in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE
+    try:
+        label = name_of(check.params, mode) if name_of else params_digest(check.params)
+    except ConfigError:
+        label = params_digest(check.params)
+    name = f"tlac-params-{label}.toml"
+    text = params_toml(check.params, label, f"thresholds {mode}") if name_of else params_toml(check.params)
+    return [dcc.send_string(text, name, type="application/toml"), ""]
 
 
 def preset_note(params_data) -> str:
@@ -257,7 +283,7 @@ def register(app, actx) -> None:
     def _load(_reset, contents, _hist, _presets, id_list, hist_a):
         trigger = ctx.triggered_id
         hist = actx.svc.params_of_setup(hist_a) if trigger == Ids.HIST_LOAD and hist_a else None
-        out = load_panel(trigger, contents, id_list, actx.settings.upload_max_bytes, hist)
+        out = load_panel(trigger, contents, id_list, actx.settings.upload_max_bytes, hist, hist_a)
         mode = actx.svc.mode_of_setup(hist_a, hist) if hist is not None else None
         return [*out, mode or no_update]
 
@@ -265,15 +291,24 @@ def register(app, actx) -> None:
     def _preset_match(params_data):
         return preset_note(params_data)
 
+    @app.callback(Output(Ids.Q_READOUT, "children"), Input(ids.param("quantile"), "value"), prevent_initial_call=True)
+    def _q_readout(value):
+        return quantile_readout(value)
+
     @app.callback(Output(Ids.THRESHOLD_NOTE, "children"), Input(Ids.THRESHOLD_MODE, "value"))
     def _threshold_note(mode):
         return actx.svc.threshold_note(mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
 
     @app.callback(Output(Ids.TOML_DOWNLOAD, "data"), Output(Ids.PANEL_MESSAGE, "children", allow_duplicate=True),
                   Input(Ids.TOML_BUTTON, "n_clicks"), State({"type": ids.PARAM, "name": ALL}, "value"), all_ids,
-                  State(Ids.CUTOFF_MODE, "value"), prevent_initial_call=True)
-    def _download(_n, values, id_list, cutoff_mode):
-        return download_toml(values, id_list, cutoff_mode)
+                  State(Ids.CUTOFF_MODE, "value"), State(Ids.THRESHOLD_MODE, "value"), prevent_initial_call=True)
+    def _download(_n, values, id_list, cutoff_mode, thresholds):
+        def name_of(params, mode):
+            try:
+                return actx.svc.setup_digest(params, mode)
+            except BaselineMissing:
+                return params_digest(params)
+        return download_toml(values, id_list, cutoff_mode, name_of, thresholds)
 
     @app.callback([Output(ids.param(n), "disabled") for n in _DISABLE],
                   Input(ids.param("ub_mode"), "value"), Input(ids.param("long_buffer"), "value"),

@@ -13,7 +13,7 @@ from app import ids
 from app.figures import replay_summary
 from app.ids import Ids
 from app.services import BaselineMissing, ConfigError, StoreError
-from app.views.common import ViewState, figure_card, figure_outputs, make_state, memoised, render
+from app.views.common import ViewState, figure_card, figure_outputs, make_state, memoised, render, set_name
 from app.views.panel import panel_check, params_store
 
 __all__ = ["layout", "figures", "kpis", "update_preview", "preview_from_panel", "closed_loop_status", "register",
@@ -30,7 +30,7 @@ def layout(threshold_note: str = "") -> html.Section:
 
 
 def _pct(x) -> str:
-    return "–" if x is None else f"{100 * x:.1f} %"
+    return "–" if x is None else f"{100 * x:.2f} %"
 
 
 def _kpi(title: str, value: str, note: str, key: str) -> html.Div:
@@ -72,7 +72,7 @@ def update_preview(svc, params_data, baseline_state) -> list:
         summary = {**pv.summary, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
     except (BaselineMissing, ConfigError, StoreError):
         summary = None
-    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, state.digest)]
+    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, set_name(svc, state))]
 
 
 def closed_loop_status(svc, params_data, baseline_state) -> html.Span:

@@ -216,6 +216,12 @@ def register(app, actx) -> None:
         on_error=job_error,
     )(_job_entry)
 
+    # a job ended (this page's or any other's): "Started …" or "already running" no longer holds
+    @app.callback(Output(Ids.RUN_MESSAGE, "children", allow_duplicate=True), Input(Ids.JOB_RESULT, "data"),
+                  Input(Ids.STORE_VERSION, "data"), prevent_initial_call=True)
+    def _clear_run_message(_result, _version):
+        return ""
+
     @app.callback(Output(Ids.FIRST_USE, "children"), Input(Ids.BASELINE, "data"), prevent_initial_call=True)
     def _banner(baseline_state):
         return first_use_banner(baseline_state)

@@ -130,7 +130,7 @@ def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_
     _open(page, live_app.url)
     jobs_before = len(_records(live_app.cache))
     _set(page, "p_lim", 1.7)
-    expect(page.locator(_error("p_lim"))).to_have_text("p_lim: got 1.7; allowed: a number >= 0.3 and <= 1")
+    expect(page.locator(_error("p_lim"))).to_have_text("p_lim: 1.7 is not accepted; allowed: a number >= 0.3 and <= 1")
     page.click(f"#{ids.Ids.RUN}")
     expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_contain_text("Not started: invalid parameters")
     expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled()

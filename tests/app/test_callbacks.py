@@ -64,7 +64,7 @@ def test_an_invalid_p_lim_is_shown_next_to_it_and_keeps_the_last_valid_set():
     vals, mode = panel_of({**default_values(), "p_lim": 0.1})
     messages, note = panel.validate_panel(vals, ID_LIST, mode)
     i = PANEL_ORDER.index("p_lim")
-    assert messages[i] == "p_lim: got 0.1; allowed: a number >= 0.3 and <= 1"
+    assert messages[i] == "p_lim: 0.1 is not accepted; allowed: a number >= 0.3 and <= 1"
     assert [m for k, m in enumerate(messages) if k != i] == [""] * (len(PANEL_ORDER) - 1)
     assert "1 invalid value" in note
     with pytest.raises(PreventUpdate):  # the preview (which writes the params store) keeps the last valid set
@@ -88,10 +88,10 @@ def test_upload_sets_the_controls_and_a_bad_upload_is_rejected():
     p = TlacParams(quantile=0.93, long_buffer=False, cutoff=0.06)
     vals, mode, msg = panel.load_panel(Ids.UPLOAD, _upload(params_toml(p)), ID_LIST, 64 * 1024)
     assert panel.panel_values(vals, ID_LIST, mode) == values_of(p)
-    assert mode == "value" and params_digest(p) in msg
+    assert mode == "value" and msg.startswith("Loaded the uploaded parameter set")
     vals, mode, msg = panel.load_panel(Ids.UPLOAD, _upload("p_lim = 7\n"), ID_LIST, 64 * 1024)
     assert vals == [no_update] * len(ID_LIST) and mode is no_update
-    assert "Upload rejected: p_lim: got 7" in msg.children
+    assert "Upload rejected: p_lim is 7" in msg.children
     _, _, msg = panel.load_panel(Ids.UPLOAD, _upload("#" * 2000), ID_LIST, 1000)
     assert "at most 1000 bytes" in msg.children
     vals, mode, _ = panel.load_panel(Ids.RESET, None, ID_LIST, 1000)
@@ -129,7 +129,7 @@ def test_preview_kpis_are_the_replay_figures(actx, env):
     kpis, figure, caption, config = out
     s = actx.svc.preview(env.params).summary
     values = {k.children[1].id: k.children[1].children for k in kpis}
-    assert values["kpi-derated-ntm"] == f"{100 * s['derated_ntm']:.1f} %"
+    assert values["kpi-derated-ntm"] == f"{100 * s['derated_ntm']:.2f} %"
     assert values["kpi-energy-etm"] == f"{s['energy_etm_pct']:.2f} %"
     assert values["kpi-cutoff"] == f"{s['cutoff_hz']:.3f} Hz"
     thr = actx.svc.thresholds(env.params).table
@@ -193,7 +193,7 @@ def test_every_figure_id_is_in_the_layout_once(actx):
 def test_run_rejects_invalid_parameters_and_starts_nothing(actx):
     vals, mode = panel_of({**default_values(), "p_lim": 2.0})
     request, msg = run.request_job(actx, Ids.RUN, vals, ID_LIST, mode, READY)
-    assert request is no_update and "p_lim: got 2.0" in msg.children
+    assert request is no_update and "p_lim: 2.0 is not accepted" in msg.children
     assert actx.records.active() == []
 
 

@@ -53,10 +53,10 @@ def test_valid_values_give_params_and_the_auto_cutoff_is_none():
 def test_every_bad_field_gets_the_config_error_text():
     check = check_params({**default_values(), "p_lim": 1.5, "t_bs": None, "u_lb": 20.0})
     assert not check.ok and check.params is None
-    assert check.errors["p_lim"] == str(ConfigError("p_lim", 1.5, field_specs(TlacParams)["p_lim"].allowed()))
+    assert check.errors["p_lim"] == f"p_lim: 1.5 is not accepted; allowed: {field_specs(TlacParams)['p_lim'].allowed()}"
     assert "<= 1" in check.errors["p_lim"]
-    assert check.errors["t_bs"].startswith("t_bs: got None; allowed: a number >= 5 s")
-    assert check.errors["u_lb"].startswith("u_lb: got 20.0; allowed: < u_ub")  # the cross-field rule
+    assert check.errors["t_bs"].startswith("t_bs: empty or not a number; allowed: a number >= 5 s")
+    assert check.errors["u_lb"].startswith("u_lb: 20 is not accepted; allowed: < u_ub")  # the cross-field rule
 
 
 def test_unknown_parameter_is_rejected():
