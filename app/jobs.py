@@ -31,6 +31,7 @@ import json
 import logging
 import os
 import re
+import signal
 import socket
 import tempfile
 import threading
@@ -333,15 +334,25 @@ class JobRecords:
 
 
 class _Heartbeat(threading.Thread):
-    def __init__(self, records: JobRecords, job_id: str, interval: float = 1.0):
+    """Keeps the record's heartbeat and enforces the wall-clock limit between progress reports:
+    at ``deadline`` it signals the main thread (SIGALRM, see run_job), so a job that has not
+    reported yet (e.g. pool workers still compiling numba kernels on a cold cache) stops with its
+    timeout instead of running on until the page's watchdog kills it without a result."""
+
+    def __init__(self, records: JobRecords, job_id: str, interval: float = 1.0, deadline: float | None = None):
         super().__init__(daemon=True, name=f"tlac-job-heartbeat-{job_id[:8]}")
         self.records, self.job_id, self.interval = records, job_id, interval
+        self.deadline, self.fired = deadline, False
         self.stop_event = threading.Event()
 
     def run(self) -> None:
         while not self.stop_event.wait(self.interval):
             with contextlib.suppress(OSError):
                 self.records.update(self.job_id, heartbeat=_now())
+            if self.deadline is not None and not self.fired and _now() > self.deadline:
+                self.fired = True
+                with contextlib.suppress(OSError, ValueError):
+                    signal.pthread_kill(threading.main_thread().ident, signal.SIGALRM)
 
     def stop(self) -> None:
         self.stop_event.set()
@@ -361,7 +372,15 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
         return {"job": job_id, "state": "cancelled"}
     t0 = float(rec["started"])
     limit = float(rec.get("timeout_s") or records.timeout_s)
-    beat = _Heartbeat(records, job_id)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = None
+    if in_main:  # the heartbeat's SIGALRM at the deadline raises JobTimeout wherever the work is
+
+        def on_alarm(_signum, _frame):
+            raise JobTimeout(f"stopped: the wall-clock limit of {limit:.0f} s was reached "
+                             "before the job reported progress")
+        previous = signal.signal(signal.SIGALRM, on_alarm)
+    beat = _Heartbeat(records, job_id, deadline=t0 + limit if in_main else None)
     beat.start()
     last = [0.0]
 
@@ -396,7 +415,12 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
         records.finish(job_id, "failed", text)
         raise
     finally:
+        if in_main:
+            signal.signal(signal.SIGALRM, signal.SIG_IGN)  # a deadline just missed must not hit what follows
         beat.stop()
+        beat.join(timeout=5.0)
+        if in_main and not beat.is_alive():
+            signal.signal(signal.SIGALRM, previous if previous is not None else signal.SIG_DFL)
     records.finish(job_id, "done", "", result=result)
     return {"job": job_id, "state": "done", **result}
 

@@ -66,13 +66,15 @@ def choices(svc, active, params_data, a, b) -> list:
         row = r._asdict()
         aep, tower = row.get("energy_loss_aep_pct"), row.get("tower_fa_reduction_pct")
         figures = "figures n/a" if aep is None or tower is None else f"AEP loss {aep:.2f} %, tower {-tower:+.1f} %"
-        label = (f"{row['setup']} · q {row.get('quantile'):g}, p_lim {row.get('p_lim'):g}, T_BS {row.get('t_bs'):g} s"
-                 f" · {figures}" + (" · Pareto" if row.get("pareto") else ""))
+        label = (f"setup {row['setup']} · q {row.get('quantile'):g}, p_lim {row.get('p_lim'):g}, "
+                 f"T_BS {row.get('t_bs'):g} s, thresholds {row.get('thresholds', '?')} · {figures}"
+                 + (" · Pareto" if row.get("pareto") else ""))
         options.append({"label": label, "value": row["setup"]})
     setups = [o["value"] for o in options]
     current = None
     try:
-        current = svc.setup_digest(make_state(params_data).params)
+        state = make_state(params_data)
+        current = svc.setup_digest(state.params, state.thresholds)
     except Exception:  # noqa: BLE001 - the current set may not be preparable; the pick stays as it is
         current = None
     a = a if a in setups else (current if current in setups else setups[0])

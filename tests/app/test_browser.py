@@ -46,11 +46,27 @@ def _data(page: Page, figure: str, js: str = "g.data"):
                          f"return g && g.data ? {js} : null; }}")
 
 
-def _wait_figure(page: Page, figure: str, timeout: float = 30_000) -> None:
+#: captions of app.views.common.guarded's placeholders: the figure's build raised (or found no baseline)
+ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view opens when")
+#: figures that have data only once closed-loop runs exist (before: a "press Run" placeholder)
+NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs"})
+#: true when the figure has a trace with points (or a table with cells)
+_HAS_DATA = ("(g) => g.data.some(t => ['x', 'y', 'values', 'z'].some(k => t[k] && t[k].length > 0) "
+             "|| (t.cells && t.cells.values && t.cells.values.length > 0 && t.cells.values[0].length > 0))")
+
+
+def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = True) -> None:
+    """Wait until ``figure`` is drawn with its caption; fail on an error caption and (``data``)
+    on a figure without data (a broken build turns into an empty figure with a caption)."""
     page.wait_for_function(
         f"() => {{ const g = document.querySelector('#{ids.graph(figure)} .js-plotly-plot'); "
         f"const c = document.getElementById('{ids.caption(figure)}'); "
-        "return g && g.data && c && c.textContent.length > 0; }", timeout=timeout)
+        "return g && g.data && c && c.textContent.length > 0 && c.textContent !== 'computing…'; }", timeout=timeout)
+    caption = page.locator(f"#{ids.caption(figure)}").text_content() or ""
+    assert not caption.startswith(ERROR_CAPTIONS), f"{figure}: {caption}"
+    if data:
+        has = page.evaluate(f"() => ({_HAS_DATA})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
+        assert has, f"{figure} has no data: {caption}"
 
 
 @pytest.fixture
@@ -101,7 +117,7 @@ def test_every_view_renders_without_console_errors(page: Page, live_app, errors)
     for view, figures in ids.VIEWS.items():
         page.click(f"#tab-{view}")
         for figure in figures:
-            _wait_figure(page, figure)
+            _wait_figure(page, figure, data=figure not in NEEDS_RUN)
     expect(page.locator("#kpi-derated-etm")).to_contain_text("%")
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("Closed loop")
 

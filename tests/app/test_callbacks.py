@@ -12,6 +12,7 @@ import multiprocessing
 import os
 import signal
 import stat
+import threading
 import time
 
 import pandas as pd
@@ -316,6 +317,30 @@ def test_cooperative_cancel_and_wall_clock_limit(tmp_path):
 
     rec = records.create("closed_loop")
     assert run_job(records, rec["id"], work) == {"job": rec["id"], "state": "done", "computed": 20}
+
+
+@pytest.mark.parametrize("block", ["sleep", "lock"])
+def test_the_wall_clock_limit_stops_a_job_that_never_reports(tmp_path, block):
+    """The cause of the fresh-clone failure: a job whose first progress report comes late (pool
+    workers compiling numba kernels on a cold cache) ran past its limit until the page's watchdog
+    killed it, leaving the Dash job without a result. The heartbeat now ends it at the limit,
+    wherever the work is blocked (a sleep, a wait on a lock or a future)."""
+    records = JobRecords(tmp_path / "status", timeout_s=1)
+    rec = records.create("closed_loop")
+
+    def work(progress):
+        if block == "sleep":
+            time.sleep(8)
+        else:
+            threading.Event().wait(8)
+        return {"computed": 1}
+
+    t0 = time.perf_counter()
+    with pytest.raises(JobFailed, match="wall-clock limit of 1 s was reached"):
+        run_job(records, rec["id"], work)
+    assert time.perf_counter() - t0 < 4.0
+    assert records.read(rec["id"])["state"] == "timeout"
+    time.sleep(1.5)  # no late alarm after the job ended (SIGALRM's default would end pytest)
 
 
 def test_a_failing_job_records_its_error(tmp_path):

@@ -115,3 +115,63 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     assert f"reference setup {second}" in _text(content)
     content, _ = result.result_strip(actx.svc, held, second, READY)
     assert f"reference setup {second}" in _text(content)
+
+
+# ----------------------------------------------------------------------------- the views after the runs
+#: captions of app.views.common.guarded's placeholders: a figure whose build raised
+ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view opens when")
+
+
+def _has_data(figure) -> bool:
+    """At least one trace with points (a table with cells): an empty figure is a failure."""
+    for tr in figure.data:
+        for attr in ("y", "x", "values", "z"):
+            v = getattr(tr, attr, None)
+            if v is not None and len(v):
+                return True
+        cells = getattr(tr, "cells", None)
+        if cells is not None and cells.values is not None and len(cells.values) and len(cells.values[0]):
+            return True
+    return False
+
+
+def _check_view(out: list, names) -> dict:
+    """figure, caption, config per name (app.views.common.render): every figure has data and no
+    error caption."""
+    figs = {}
+    for k, name in enumerate(names):
+        fig, caption, config = out[3 * k: 3 * k + 3]
+        assert not caption.startswith(ERROR_CAPTIONS), (name, caption)
+        assert _has_data(fig), (name, caption)
+        figs[name] = (fig, caption, config)
+    return figs
+
+
+def test_the_closed_loop_exceedance_energy_and_history_views_render_the_runs(actx, env):
+    from app import ids
+    from app.views import closed_loop, energy, exceedance, history
+
+    params = dataclasses.replace(env.params, p_lim=0.7)
+    data = params_store(params, "in-sample")
+    if actx.svc.closed_loop(params, "in-sample") is None:
+        pytest.skip("needs the runs of the strip test above (run the module)")
+    svc = actx.svc
+    name = svc.setup_digest(params, "in-sample")
+    cl = _check_view(closed_loop.update(svc, "closed-loop", READY, data, 1), ids.VIEWS["closed-loop"])
+    fig = cl["closed-loop-timeseries"][0]
+    assert {t.name for t in fig.data} >= {"baseline", "TLAC"}
+    assert name in cl["closed-loop-timeseries"][2]["toImageButtonOptions"]["filename"]  # the one name
+    ex = _check_view(exceedance.update(svc, "exceedance", READY, data, [0.1, 0.01]), ids.VIEWS["exceedance"])
+    table = ex["load-change"][0].data[0]
+    assert list(table.cells.values[1]) == [0.1, 0.01] * (len(table.cells.values[1]) // 2)
+    ev = svc.exceedance(params, (0.1, 0.01), "in-sample")  # the view shows the change the services fitted
+    assert list(table.cells.values[5]) == pytest.approx(list(ev.compare["change_percent"]))
+    en = _check_view(energy.update(svc, "energy", READY, data), ids.VIEWS["energy"])
+    assert "energy" in en
+    first, second = svc.run_order()[-2:]
+    hi = _check_view(history.update(svc, "history", READY, first, second), ids.VIEWS["history"])
+    assert set(hi) == {"tradeoff", "compare-runs"}
+    options, a, _, b, msg = history.choices(svc, "history", data, None, None)
+    assert a == name and b == first and "2 parameter set(s)" in msg
+    assert all(o["label"].startswith(f"setup {o['value']} ") for o in options)  # the one name
+    assert any("thresholds in-sample" in o["label"] for o in options)
