@@ -196,6 +196,13 @@ def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Pag
         "return g && g.data && g.data.some(t => (t.name || '').includes('TLAC')); }", timeout=20_000)
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("stored")
     _wait_figure(page, "load-change")
+    strip = page.locator(f"#{ids.Ids.RESULT_STRIP}")  # the result next to Run
+    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=30_000)
+    expect(strip).to_contain_text("90 % interval")
+    expect(strip).to_contain_text("preview predicts")
+    expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_have_text("")  # "Started: …" is gone
+    page.click("#tab-energy")
+    _wait_figure(page, "energy")
 
 
 def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, live_app, errors):
