@@ -2,11 +2,12 @@
 
 Figures and targets:
 
-- ``first_view_s``: from starting ``tlac app`` (reference set, baseline runs in the store) to the
-  first usable view in a headless browser: the control panel, the KPIs and the replay preview
-  drawn (the page answers every control from then on); ``first_tab_s`` until the first tab's
-  figures are drawn too (coherence, error histograms and the 42,000-point estimation time
-  series); median, min and max of three starts. Target < 5 s.
+- ``first_view_s``: from starting ``tlac app`` (reference set, its and its threshold set's
+  baseline runs in the store) to the first usable view in a headless browser: the control
+  panel, the KPIs, the replay preview and the result strip drawn (the page answers every
+  control from then on); ``first_tab_s`` until the first tab's figures are drawn too
+  (coherence, error histograms and the 42,000-point estimation time series); median, min and
+  max of three starts. Target < 5 s.
 - ``preview_server_ms``: server-side time of the preview callback per slider move of q (thresholds
   and replay on memoised detector statistics), median and max over the moves; ``preview_tbs_ms``
   for a T_BS change (new detector statistics). ``preview_browser_ms``: a q step by keyboard in the
@@ -56,14 +57,25 @@ Q_THUMB = "[id='{\"name\":\"quantile\",\"type\":\"param\"}'] [role=slider]"
 
 
 def _reference_store() -> Path:
-    cases = resolve_case_set("reference").cases()
+    """A store with the baseline runs of the reference set and of its held-out threshold set
+    (the app's first-use build), built once when none has them."""
+    from tlac_core.workflow.evaluation import setup_covering
+
+    cases, thr = resolve_case_set("reference").cases(), resolve_case_set("threshold").cases()
+    setup = default_setup()
+
+    def complete(root) -> bool:
+        st = Store(root, readonly=True)
+        return not missing_cases(st, setup, cases) and not missing_cases(st, setup_covering(setup, thr), thr)
+
     for root in filter(None, (os.environ.get("TLAC_BENCH_CACHE"), str(default_cache_dir()))):
-        if Path(root).is_dir() and not missing_cases(Store(root, readonly=True), default_setup(), cases):
+        if Path(root).is_dir() and complete(root):
             return Path(root)
     root = Path(os.environ.get("TLAC_BENCH_CACHE") or "/tmp/tlac-bench-reference")
-    print(f"building the reference baseline runs into {root} (once, not timed) ...", flush=True)
-    subprocess.run([*TLAC, "simulate", "--set", "reference", "--cache-dir", str(root), "--executor", "process",
-                    "--workers", "2"], check=True)
+    print(f"building the reference and threshold-set baseline runs into {root} (once, not timed) ...", flush=True)
+    for name in ("reference", "threshold"):
+        subprocess.run([*TLAC, "simulate", "--set", name, "--cache-dir", str(root), "--executor", "process",
+                        "--workers", "2"], check=True)
     return root
 
 
@@ -187,6 +199,9 @@ def main() -> dict:
                 page.goto(url)
                 _figure_ready(page, "replay-summary")
                 page.wait_for_function("() => document.getElementById('kpi-derated-etm').textContent.includes('%')")
+                # the result strip next to Run has answered (its closed-loop result or "no run yet")
+                page.wait_for_function("() => /closed loop|No closed-loop run/.test("
+                                       "document.getElementById('result-strip').textContent)")
                 first.append(time.perf_counter() - t0)
                 for figure in ("coherence", "error-histograms", "estimation-timeseries"):
                     _figure_ready(page, figure)
