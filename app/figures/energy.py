@@ -42,6 +42,10 @@ def _loss_rows(frame: pd.DataFrame, name: str) -> pd.DataFrame:
     return out
 
 
+#: table geometry [px]: a row, the header, the gap under a table, a subplot title (and spacing)
+_ROW_PX, _HEADER_PX, _PAD_PX, _TITLE_PX = 24, 28, 6, 36
+
+
 def energy_tables(loss: EnergyLoss, aep: AEPLoss, events: pd.DataFrame) -> FigureData:
     """Four tables: energy and loss per DLC; per DLC and wind speed; the AEP-weighted loss over
     the NTM wind-speed bins with its total, and the ETM loss apart; the derating events with
@@ -107,13 +111,16 @@ def energy_tables(loss: EnergyLoss, aep: AEPLoss, events: pd.DataFrame) -> Figur
         f"AEP-weighted loss over the set's NTM bins (Rayleigh, V_ave = {aep.v_ave:g} m/s); ETM loss apart",
         f"Derating events ({len(ev)})",
     ]
+    # every table gets the pixels its rows need (header + rows + its title), so none is clipped
+    need = [_HEADER_PX + _ROW_PX * k + _PAD_PX for k in n]
+    plot_px = sum(need) + _TITLE_PX * 4
     fig = make_subplots(
         rows=4,
         cols=1,
         specs=specs,
         subplot_titles=titles,
-        vertical_spacing=0.05,
-        row_heights=[k + 2 for k in n],
+        vertical_spacing=_TITLE_PX / plot_px,
+        row_heights=need,
     )
     head_loss = [
         "DLC",
@@ -196,10 +203,11 @@ def energy_tables(loss: EnergyLoss, aep: AEPLoss, events: pd.DataFrame) -> Figur
         row=4,
         col=1,
     )
+    fig.update_traces(cells_height=_ROW_PX, header_height=_HEADER_PX, selector=dict(type="table"))
     apply(
         fig,
         "Energy cost of TLAC",
-        height=min(260 + 26 * sum(k + 2 for k in n), 1500),
+        height=plot_px + _TITLE_PX + 80,
         legend_rows=0,
         margin=dict(l=10, r=10, t=70, b=10),
     )

@@ -395,3 +395,14 @@ def test_compare_runs_side_by_side():
     assert "t_bs [s]" in table.cells.values[0]
     with pytest.raises(ConfigError, match="keys"):
         compare_runs(R.tradeoff, (a, "feedfeedfeed"))
+
+
+def test_energy_tables_get_the_height_their_rows_need():
+    """No table of the Energy tab is clipped: each one's domain holds its header and every row
+    (plotly draws a table in its domain and scrolls or cuts what does not fit)."""
+    fig = energy_tables(R.loss, R.aep, R.events).figure
+    plot_px = fig.layout.height - fig.layout.margin.t - fig.layout.margin.b
+    for tr in fig.data:
+        rows = len(tr.cells.values[0])
+        y0, y1 = tr.domain.y
+        assert (y1 - y0) * plot_px >= tr.header.height + tr.cells.height * rows - 1e-6, (tr.header.values, rows)
