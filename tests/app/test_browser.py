@@ -51,8 +51,11 @@ ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view ope
 #: figures that have data only once closed-loop runs exist (before: a "press Run" placeholder)
 NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs"})
 #: true when the figure has a trace with points (or a table with cells)
-_HAS_DATA = ("(g) => g.data.some(t => ['x', 'y', 'values', 'z'].some(k => t[k] && t[k].length > 0) "
-             "|| (t.cells && t.cells.values && t.cells.values.length > 0 && t.cells.values[0].length > 0))")
+#: (arrays may arrive base64-encoded: {dtype, bdata})
+_HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "
+             "|| (typeof v.bdata === 'string' && v.bdata.length > 0)); "
+             "return g.data.some(t => ['x', 'y', 'values', 'z'].some(k => n(t[k])) "
+             "|| (t.cells && t.cells.values && t.cells.values.length > 0 && n(t.cells.values[0]))); }")
 
 
 def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = True) -> None:
@@ -156,11 +159,25 @@ def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_
     expect(page.locator(_error("p_lim"))).to_have_text("")
 
 
-def test_csv_and_png_downloads(page: Page, live_app, errors, tmp_path):
+def _set_name(env, cache: Path, params) -> str:
+    """The one name of ``params`` with held-out thresholds: its setup digest, from tlac_core."""
+    from tlac_core.simulation.setup import default_setup
+    from tlac_core.store import Store
+    from tlac_core.workflow.runs import load_runs
+    from tlac_core.workflow.tlac import prepare_tlac
+
+    thr = load_runs(Store(cache, readonly=True), default_setup(), env.threshold_set.cases())
+    return prepare_tlac(params, default_setup(), thr).setup.digest
+
+
+def test_csv_and_png_downloads(page: Page, live_app, env, errors, tmp_path):
     page.add_init_script(BLOB_SPY)
     _open(page, live_app.url)
     _wait_figure(page, "coherence")
-    digest = params_digest(check_params(default_values()).params)
+    digest = _set_name(env, live_app.cache, check_params(default_values()).params)
+    assert digest != params_digest(check_params(default_values()).params)
+    # one name: the status line and every export file name (server-side, modebar) say the same
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text(f"setup {digest}")
     with page.expect_download() as dl:
         page.click(f"#{ids.card('coherence')} .export-csv")
     assert dl.value.suggested_filename == export_name("coherence", digest, "csv")

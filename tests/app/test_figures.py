@@ -397,12 +397,16 @@ def test_compare_runs_side_by_side():
         compare_runs(R.tradeoff, (a, "feedfeedfeed"))
 
 
-def test_energy_tables_get_the_height_their_rows_need():
+@pytest.mark.parametrize("n_events", [1, 60])
+def test_energy_tables_get_the_height_their_rows_need(n_events):
     """No table of the Energy tab is clipped: each one's domain holds its header and every row
-    (plotly draws a table in its domain and scrolls or cuts what does not fit)."""
-    fig = energy_tables(R.loss, R.aep, R.events).figure
+    (plotly draws a table in its domain and scrolls or cuts what does not fit), also with many
+    derating events."""
+    events = pd.concat([R.events] * n_events, ignore_index=True) if len(R.events) else R.events
+    fig = energy_tables(R.loss, R.aep, events).figure
     plot_px = fig.layout.height - fig.layout.margin.t - fig.layout.margin.b
     for tr in fig.data:
         rows = len(tr.cells.values[0])
         y0, y1 = tr.domain.y
-        assert (y1 - y0) * plot_px >= tr.header.height + tr.cells.height * rows - 1e-6, (tr.header.values, rows)
+        header, row = tr.header.height or 28, tr.cells.height or 20  # (plotly's defaults)
+        assert (y1 - y0) * plot_px >= header + row * rows - 1e-6, (tr.header.values, rows)
