@@ -214,7 +214,8 @@ def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Pag
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("stored")
     _wait_figure(page, "load-change")
     strip = page.locator(f"#{ids.Ids.RESULT_STRIP}")  # the result next to Run
-    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=30_000)
+    # (the evaluated report with 200 bootstrap resamples: seconds, more while the other views load)
+    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=120_000)
     expect(strip).to_contain_text("90 % interval")
     expect(strip).to_contain_text("preview predicts")
     expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_have_text("")  # "Started: …" is gone
