@@ -135,7 +135,7 @@ def test_preview_kpis_are_the_replay_figures(actx, env):
     assert values["kpi-cutoff"] == f"{s['cutoff_hz']:.3f} Hz"
     thr = actx.svc.thresholds(env.params).table
     assert list(figure.data[0].y) == list(thr.mean)
-    assert params_digest(env.params) in config["toImageButtonOptions"]["filename"]
+    assert actx.svc.setup_digest(env.params) in config["toImageButtonOptions"]["filename"]
     with pytest.raises(PreventUpdate):
         preview.update_preview(actx.svc, store_of(env.params), {"ready": False})
     vals, mode = panel_of(values_of(env.params))
@@ -163,7 +163,7 @@ def test_separation_draws_the_thresholds_of_the_current_q(actx, env):
 
 def test_exports_csv_html_and_images(actx, env):
     data = store_of(env.params)
-    digest = params_digest(env.params)
+    digest = actx.svc.setup_digest(env.params)  # the set's one name
     csv, note = exports.export_figure(actx.svc, {"figure": "coherence", "fmt": "csv"}, 1, data)
     assert csv["type"] == "text/csv" and csv["filename"] == export_name("coherence", digest, "csv")
     table = pd.read_csv(io.StringIO(csv["content"]))
@@ -194,7 +194,7 @@ def test_every_figure_id_is_in_the_layout_once(actx):
 def test_run_rejects_invalid_parameters_and_starts_nothing(actx):
     vals, mode = panel_of({**default_values(), "p_lim": 2.0})
     request, msg = run.request_job(actx, Ids.RUN, vals, ID_LIST, mode, READY)
-    assert request is no_update and "p_lim: 2.0 is not accepted" in msg.children
+    assert request is no_update and "p_lim: 2 is not accepted" in msg.children
     assert actx.records.active() == []
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from app import ids
 from app.services import PANEL_ORDER, Services, params_digest, preset_names, values_of
-from app.views import panel, preview
+from app.views import panel
 from tlac_core.control.tlac import TlacParams, preset
 
 ID_LIST = [ids.param(n) for n in PANEL_ORDER]
@@ -45,10 +45,12 @@ def test_preset_note_names_the_current_set():
     assert panel.preset_note(None) == ""
 
 
-def test_thresholds_are_labelled_in_sample(tmp_path):
+def test_thresholds_are_held_out_by_default_and_in_sample_is_labelled(tmp_path):
     svc = Services(tmp_path / "store", "reference")
-    assert svc.threshold_mode == "in-sample"
-    note = svc.threshold_note()
+    held = svc.threshold_note()
+    assert held.startswith("Thresholds held out") and "seeds 101, 102, 103, 104, 105, 106" in held
+    assert "8, 10, 12, 14, 16 m/s" in held and "evaluated on seeds 1, 2, 3, 4, 5, 6" in held
+    note = svc.threshold_note("in-sample")
     assert "in-sample" in note and "seeds 1, 2, 3, 4, 5, 6" in note and "optimistic" in note
-    card = preview.layout(note)
-    assert note in str(card)
+    card = panel.threshold_mode_control("in-sample", note)
+    assert note in str(card) and "in-sample (the evaluated runs; optimistic)" in str(card)

@@ -65,8 +65,8 @@ def test_unknown_parameter_is_rejected():
 
 def test_params_toml_round_trip_and_tlac_table():
     p = TlacParams(quantile=0.95, p_lim=0.7, cutoff=0.09, statistics="std")
-    text = services.params_toml(p)
-    assert services.params_digest(p) in text
+    text = services.params_toml(p, "0123456789ab", "thresholds held-out")
+    assert "# setup 0123456789ab (thresholds held-out)" in text
     assert services.params_from_toml(text) == p
     assert services.params_from_toml("[tlac]\nquantile = 0.9\n") == TlacParams(quantile=0.9)
 
