@@ -21,7 +21,9 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.figures.common import FigureData, empty_figure, export_name, graph_config
 from app.services import (
+    DEFAULT_THRESHOLD_MODE,
     EXCEEDANCE_PROBABILITIES,
+    THRESHOLD_MODES,
     BaselineMissing,
     ConfigError,
     StoreError,
@@ -32,7 +34,7 @@ from app.services import (
 from app.services.memo import Memo
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
-           "modebar_config", "memoised", "FORMAT_TITLES", "BASELINE_ONLY"]
+           "modebar_config", "memoised", "set_name", "FORMAT_TITLES", "BASELINE_ONLY"]
 
 log = logging.getLogger("tlac.app")
 
@@ -56,6 +58,7 @@ class ViewState:
     probabilities: tuple[float, ...] = (0.1, 0.01)
     hist_a: str | None = None
     hist_b: str | None = None
+    thresholds: str = DEFAULT_THRESHOLD_MODE  #: "held-out" or "in-sample"
 
 
 def _case(value, default: int = 0) -> int:
@@ -70,8 +73,21 @@ def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabi
     params = check.params if check is not None and check.ok else check_params(default_values()).params
     probs = tuple(sorted({float(p) for p in (probabilities or ()) if p in EXCEEDANCE_PROBABILITIES},
                          reverse=True)) or (0.1, 0.01)
+    mode = (params_data or {}).get("thresholds") if isinstance(params_data, Mapping) else None
     return ViewState(params, params_digest(params), _case(est_case), _case(cl_case), probs,
-                     hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None)
+                     hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None,
+                     mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
+
+
+def set_name(svc, state: ViewState) -> str:
+    """The one name of the page's parameter set wherever it shows (status line, History, result
+    strip, TOML, export and modebar file names): the setup digest of its parameters and threshold
+    mode on this baseline, which names its stored runs. Before the baseline runs exist (no setup
+    yet): the parameter digest."""
+    try:
+        return svc.setup_digest(state.params, state.thresholds)
+    except (BaselineMissing, ConfigError, StoreError):
+        return state.digest
 
 
 def modebar_config(name: str, digest: str) -> dict:
@@ -155,4 +171,4 @@ def display(view: str, figures: Callable, svc, active: str | None, baseline_stat
     if active != view or not (baseline_state or {}).get("ready"):
         raise PreventUpdate
     names = ids.VIEWS[view]
-    return render(memoised(svc, state, figures(svc, state)), names, state.digest)
+    return render(memoised(svc, state, figures(svc, state)), names, set_name(svc, state))

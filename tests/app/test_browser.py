@@ -46,11 +46,30 @@ def _data(page: Page, figure: str, js: str = "g.data"):
                          f"return g && g.data ? {js} : null; }}")
 
 
-def _wait_figure(page: Page, figure: str, timeout: float = 30_000) -> None:
+#: captions of app.views.common.guarded's placeholders: the figure's build raised (or found no baseline)
+ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view opens when")
+#: figures that have data only once closed-loop runs exist (before: a "press Run" placeholder)
+NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs"})
+#: true when the figure has a trace with points (or a table with cells)
+#: (arrays may arrive base64-encoded: {dtype, bdata})
+_HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "
+             "|| (typeof v.bdata === 'string' && v.bdata.length > 0)); "
+             "return g.data.some(t => ['x', 'y', 'values', 'z'].some(k => n(t[k])) "
+             "|| (t.cells && t.cells.values && t.cells.values.length > 0 && n(t.cells.values[0]))); }")
+
+
+def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = True) -> None:
+    """Wait until ``figure`` is drawn with its caption; fail on an error caption and (``data``)
+    on a figure without data (a broken build turns into an empty figure with a caption)."""
     page.wait_for_function(
         f"() => {{ const g = document.querySelector('#{ids.graph(figure)} .js-plotly-plot'); "
         f"const c = document.getElementById('{ids.caption(figure)}'); "
-        "return g && g.data && c && c.textContent.length > 0; }", timeout=timeout)
+        "return g && g.data && c && c.textContent.length > 0 && c.textContent !== 'computing…'; }", timeout=timeout)
+    caption = page.locator(f"#{ids.caption(figure)}").text_content() or ""
+    assert not caption.startswith(ERROR_CAPTIONS), f"{figure}: {caption}"
+    if data:
+        has = page.evaluate(f"() => ({_HAS_DATA})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
+        assert has, f"{figure} has no data: {caption}"
 
 
 @pytest.fixture
@@ -101,7 +120,7 @@ def test_every_view_renders_without_console_errors(page: Page, live_app, errors)
     for view, figures in ids.VIEWS.items():
         page.click(f"#tab-{view}")
         for figure in figures:
-            _wait_figure(page, figure)
+            _wait_figure(page, figure, data=figure not in NEEDS_RUN)
     expect(page.locator("#kpi-derated-etm")).to_contain_text("%")
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("Closed loop")
 
@@ -130,7 +149,7 @@ def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_
     _open(page, live_app.url)
     jobs_before = len(_records(live_app.cache))
     _set(page, "p_lim", 1.7)
-    expect(page.locator(_error("p_lim"))).to_have_text("p_lim: got 1.7; allowed: a number >= 0.3 and <= 1")
+    expect(page.locator(_error("p_lim"))).to_have_text("p_lim: 1.7 is not accepted; allowed: a number >= 0.3 and <= 1")
     page.click(f"#{ids.Ids.RUN}")
     expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_contain_text("Not started: invalid parameters")
     expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled()
@@ -140,11 +159,25 @@ def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_
     expect(page.locator(_error("p_lim"))).to_have_text("")
 
 
-def test_csv_and_png_downloads(page: Page, live_app, errors, tmp_path):
+def _set_name(env, cache: Path, params) -> str:
+    """The one name of ``params`` with held-out thresholds: its setup digest, from tlac_core."""
+    from tlac_core.simulation.setup import default_setup
+    from tlac_core.store import Store
+    from tlac_core.workflow.runs import load_runs
+    from tlac_core.workflow.tlac import prepare_tlac
+
+    thr = load_runs(Store(cache, readonly=True), default_setup(), env.threshold_set.cases())
+    return prepare_tlac(params, default_setup(), thr).setup.digest
+
+
+def test_csv_and_png_downloads(page: Page, live_app, env, errors, tmp_path):
     page.add_init_script(BLOB_SPY)
     _open(page, live_app.url)
     _wait_figure(page, "coherence")
-    digest = params_digest(check_params(default_values()).params)
+    digest = _set_name(env, live_app.cache, check_params(default_values()).params)
+    assert digest != params_digest(check_params(default_values()).params)
+    # one name: the status line and every export file name (server-side, modebar) say the same
+    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text(f"setup {digest}")
     with page.expect_download() as dl:
         page.click(f"#{ids.card('coherence')} .export-csv")
     assert dl.value.suggested_filename == export_name("coherence", digest, "csv")
@@ -180,6 +213,14 @@ def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Pag
         "return g && g.data && g.data.some(t => (t.name || '').includes('TLAC')); }", timeout=20_000)
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("stored")
     _wait_figure(page, "load-change")
+    strip = page.locator(f"#{ids.Ids.RESULT_STRIP}")  # the result next to Run
+    # (the evaluated report with 200 bootstrap resamples: seconds, more while the other views load)
+    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=120_000)
+    expect(strip).to_contain_text("90 % interval")
+    expect(strip).to_contain_text("preview predicts")
+    expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_have_text("")  # "Started: …" is gone
+    page.click("#tab-energy")
+    _wait_figure(page, "energy")
 
 
 def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, live_app, errors):

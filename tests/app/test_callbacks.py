@@ -12,6 +12,7 @@ import multiprocessing
 import os
 import signal
 import stat
+import threading
 import time
 
 import pandas as pd
@@ -39,15 +40,16 @@ def panel_of(values: dict) -> tuple[list, str]:
     return vals, "auto" if values.get("cutoff") is None else "value"
 
 
-def store_of(params: TlacParams) -> dict:
-    return {"values": values_of(params), "digest": params_digest(params)}
+def store_of(params: TlacParams, thresholds: str = "held-out") -> dict:
+    return {"values": values_of(params), "digest": params_digest(params), "thresholds": thresholds}
 
 
 @pytest.fixture(scope="module")
 def actx(env, tmp_path_factory):
-    svc = Services(env.cache, str(env.set_file), n_boot=20)
+    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
     records = JobRecords(tmp_path_factory.mktemp("jobs") / "status", max_jobs=1, timeout_s=600)
-    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), warm_up=False)
+    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), threshold_set=str(env.thr_file),
+                           warm_up=False)
     return AppContext(svc=svc, records=records, settings=settings, uid="test")
 
 
@@ -63,7 +65,7 @@ def test_an_invalid_p_lim_is_shown_next_to_it_and_keeps_the_last_valid_set():
     vals, mode = panel_of({**default_values(), "p_lim": 0.1})
     messages, note = panel.validate_panel(vals, ID_LIST, mode)
     i = PANEL_ORDER.index("p_lim")
-    assert messages[i] == "p_lim: got 0.1; allowed: a number >= 0.3 and <= 1"
+    assert messages[i] == "p_lim: 0.1 is not accepted; allowed: a number >= 0.3 and <= 1"
     assert [m for k, m in enumerate(messages) if k != i] == [""] * (len(PANEL_ORDER) - 1)
     assert "1 invalid value" in note
     with pytest.raises(PreventUpdate):  # the preview (which writes the params store) keeps the last valid set
@@ -87,10 +89,10 @@ def test_upload_sets_the_controls_and_a_bad_upload_is_rejected():
     p = TlacParams(quantile=0.93, long_buffer=False, cutoff=0.06)
     vals, mode, msg = panel.load_panel(Ids.UPLOAD, _upload(params_toml(p)), ID_LIST, 64 * 1024)
     assert panel.panel_values(vals, ID_LIST, mode) == values_of(p)
-    assert mode == "value" and params_digest(p) in msg
+    assert mode == "value" and msg.startswith("Loaded the uploaded parameter set")
     vals, mode, msg = panel.load_panel(Ids.UPLOAD, _upload("p_lim = 7\n"), ID_LIST, 64 * 1024)
     assert vals == [no_update] * len(ID_LIST) and mode is no_update
-    assert "Upload rejected: p_lim: got 7" in msg.children
+    assert "Upload rejected: p_lim is 7" in msg.children
     _, _, msg = panel.load_panel(Ids.UPLOAD, _upload("#" * 2000), ID_LIST, 1000)
     assert "at most 1000 bytes" in msg.children
     vals, mode, _ = panel.load_panel(Ids.RESET, None, ID_LIST, 1000)
@@ -128,12 +130,12 @@ def test_preview_kpis_are_the_replay_figures(actx, env):
     kpis, figure, caption, config = out
     s = actx.svc.preview(env.params).summary
     values = {k.children[1].id: k.children[1].children for k in kpis}
-    assert values["kpi-derated-ntm"] == f"{100 * s['derated_ntm']:.1f} %"
+    assert values["kpi-derated-ntm"] == f"{100 * s['derated_ntm']:.2f} %"
     assert values["kpi-energy-etm"] == f"{s['energy_etm_pct']:.2f} %"
     assert values["kpi-cutoff"] == f"{s['cutoff_hz']:.3f} Hz"
     thr = actx.svc.thresholds(env.params).table
     assert list(figure.data[0].y) == list(thr.mean)
-    assert params_digest(env.params) in config["toImageButtonOptions"]["filename"]
+    assert actx.svc.setup_digest(env.params) in config["toImageButtonOptions"]["filename"]
     with pytest.raises(PreventUpdate):
         preview.update_preview(actx.svc, store_of(env.params), {"ready": False})
     vals, mode = panel_of(values_of(env.params))
@@ -161,7 +163,7 @@ def test_separation_draws_the_thresholds_of_the_current_q(actx, env):
 
 def test_exports_csv_html_and_images(actx, env):
     data = store_of(env.params)
-    digest = params_digest(env.params)
+    digest = actx.svc.setup_digest(env.params)  # the set's one name
     csv, note = exports.export_figure(actx.svc, {"figure": "coherence", "fmt": "csv"}, 1, data)
     assert csv["type"] == "text/csv" and csv["filename"] == export_name("coherence", digest, "csv")
     table = pd.read_csv(io.StringIO(csv["content"]))
@@ -192,7 +194,7 @@ def test_every_figure_id_is_in_the_layout_once(actx):
 def test_run_rejects_invalid_parameters_and_starts_nothing(actx):
     vals, mode = panel_of({**default_values(), "p_lim": 2.0})
     request, msg = run.request_job(actx, Ids.RUN, vals, ID_LIST, mode, READY)
-    assert request is no_update and "p_lim: got 2.0" in msg.children
+    assert request is no_update and "p_lim: 2 is not accepted" in msg.children
     assert actx.records.active() == []
 
 
@@ -218,12 +220,13 @@ def test_run_job_limit_progress_and_store_version(actx, env):
 
 
 def test_first_use_requests_a_baseline_build_once(env, tmp_path):
-    svc = Services(tmp_path / "empty", str(env.set_file))
+    svc = Services(tmp_path / "empty", str(env.set_file), threshold_set=str(env.thr_file))
     records = JobRecords(tmp_path / "status")
     ctx = AppContext(svc, records, AppSettings(warm_up=False), "first")
     state = {"ready": False, "missing": 8, "total": 8}
     request, msg = run.request_job(ctx, None, [], [], None, state)
-    assert request["kind"] == "baseline" and "8 missing baseline runs" in msg
+    assert request["kind"] == "baseline" and "12 missing baseline runs" in msg
+    assert "8 of the case set" in msg and "4 of its held-out threshold set" in msg
     with pytest.raises(PreventUpdate):  # this page's own build: nothing to say
         run.request_job(ctx, Ids.BASELINE, [], [], None, {**state, "missing": 4}, current=request)
     again, msg2 = run.request_job(ctx, None, [], [], None, state)  # another page opened meanwhile
@@ -316,6 +319,30 @@ def test_cooperative_cancel_and_wall_clock_limit(tmp_path):
     assert run_job(records, rec["id"], work) == {"job": rec["id"], "state": "done", "computed": 20}
 
 
+@pytest.mark.parametrize("block", ["sleep", "lock"])
+def test_the_wall_clock_limit_stops_a_job_that_never_reports(tmp_path, block):
+    """The cause of the fresh-clone failure: a job whose first progress report comes late (pool
+    workers compiling numba kernels on a cold cache) ran past its limit until the page's watchdog
+    killed it, leaving the Dash job without a result. The heartbeat now ends it at the limit,
+    wherever the work is blocked (a sleep, a wait on a lock or a future)."""
+    records = JobRecords(tmp_path / "status", timeout_s=1)
+    rec = records.create("closed_loop")
+
+    def work(progress):
+        if block == "sleep":
+            time.sleep(8)
+        else:
+            threading.Event().wait(8)
+        return {"computed": 1}
+
+    t0 = time.perf_counter()
+    with pytest.raises(JobFailed, match="wall-clock limit of 1 s was reached"):
+        run_job(records, rec["id"], work)
+    assert time.perf_counter() - t0 < 4.0
+    assert records.read(rec["id"])["state"] == "timeout"
+    time.sleep(1.5)  # no late alarm after the job ended (SIGALRM's default would end pytest)
+
+
 def test_a_failing_job_records_its_error(tmp_path):
     records = JobRecords(tmp_path / "status")
     rec = records.create("closed_loop")
@@ -365,7 +392,8 @@ def test_tlac_app_parser_defaults():
 def test_create_app_serving_settings(env):
     from app.main import create_app
 
-    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file), warm_up=False))
+    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file),
+                                 threshold_set=str(env.thr_file), warm_up=False))
     client = app.server.test_client()
     r = client.get("/")
     csp = r.headers["Content-Security-Policy"]
