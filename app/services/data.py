@@ -403,11 +403,8 @@ class Services(HistoryMixin):
                 "from_store": s.from_store, "wall_s": s.wall_s, "thresholds": m}
 
     # ------------------------------------------------------------------ exceedance, energy
-    def _curves_of(self, key: str, runs, distribution="auto"):
-        """Exceedance curves of ``runs``; the baseline's law is each load's better fit by AIC (as
-        in the report), and TLAC's curves are fitted with the baseline's law."""
-        return self._curves.get(key, lambda: exceedance(extremes(runs), n_boot=self.n_boot, seed=0,
-                                                        distribution=distribution))
+    def _curves_of(self, key: str, runs):
+        return self._curves.get(key, lambda: exceedance(extremes(runs), n_boot=self.n_boot, seed=0))
 
     def exceedance(self, params: TlacParams | None, probabilities: tuple[float, ...] = (0.1, 0.01),
                    mode: str = DEFAULT_THRESHOLD_MODE) -> ExceedanceView:
@@ -417,7 +414,7 @@ class Services(HistoryMixin):
         cl = self.closed_loop(params, mode) if params is not None else None
         if cl is None:
             return ExceedanceView(base, None, None)
-        tl = self._curves_of(cl.setup_digest, cl.tlac, {c: curve.distribution for c, curve in base.items()})
+        tl = self._curves_of(cl.setup_digest, cl.tlac)
         return ExceedanceView(base, tl, compare(base, tl, probabilities=tuple(probabilities)))
 
     def energy(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> EnergyView | None:

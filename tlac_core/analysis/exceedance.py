@@ -240,29 +240,16 @@ def exceedance_curve(values, *, channel: str = "", groups=None, plotting_positio
 
 
 def exceedance(ext: Extremes, channels: Sequence[str] | None = None, group_by: str = "seed",
-               distribution: str | Mapping[str, str] = "gumbel", **kwargs) -> dict[str, ExceedanceCurve]:
+               **kwargs) -> dict[str, ExceedanceCurve]:
     """:func:`exceedance_curve` of each channel of ``ext``, bootstrapping over ``group_by``
-    ("seed", or "case" to resample runs); further keyword arguments go to exceedance_curve.
-    ``distribution``: "gumbel", "gev", "auto" (each channel's better fit by AIC,
-    :func:`tlac_core.analysis.tail.better_fit`) or a mapping channel -> one of "gumbel"/"gev"
-    (e.g. the baseline's choice, so TLAC's curves are fitted with the same law)."""
+    ("seed", or "case" to resample runs); further keyword arguments go to exceedance_curve."""
     _choice("group_by", group_by, ("seed", "case"))
     if group_by not in ext.table.columns:
         raise ConfigError("group_by", group_by,
                           "a column of the extremes table (" + ", ".join(ext.table.columns) + ")")
     channels = ext.channels if channels is None else tuple(channels)
     groups = ext.table[group_by].to_numpy()
-
-    def law(c: str) -> str:
-        d = distribution.get(c, "gumbel") if isinstance(distribution, Mapping) else distribution
-        if d == "auto":
-            from tlac_core.analysis.tail import better_fit, fit_tails  # tail builds on this module
-
-            return better_fit(fit_tails(ext.values(c)))
-        return d
-
-    return {c: exceedance_curve(ext.values(c), channel=c, groups=groups, distribution=law(c), **kwargs)
-            for c in channels}
+    return {c: exceedance_curve(ext.values(c), channel=c, groups=groups, **kwargs) for c in channels}
 
 
 def compare(baseline_extremes: Extremes | Mapping[str, ExceedanceCurve],

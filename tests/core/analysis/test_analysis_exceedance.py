@@ -149,20 +149,3 @@ def test_bad_input_raises_config_error():
         exceedance_curve(x, groups=np.zeros(50), n_boot=10)
     with pytest.raises(ConfigError, match="p"):
         exceedance_curve(x, n_boot=0).load_at(-0.1)
-
-
-def test_exceedance_fits_each_channel_with_its_better_law_or_the_given_one():
-    # heavy-tailed GEV maxima (scipy c = -0.3) and Gumbel maxima, 240 blocks of 12 seeds: "auto"
-    # picks each channel's law by AIC; a mapping (the baseline's choice) is used as given
-    import pandas as pd
-
-    rng = np.random.default_rng(7)
-    n = 240
-    table = pd.DataFrame({"seed": np.repeat(np.arange(12), n // 12),
-                          "heavy": stats.genextreme.rvs(-0.3, loc=5e7, scale=4e6, size=n, random_state=rng),
-                          "plain": stats.gumbel_r.rvs(loc=5e7, scale=4e6, size=n, random_state=rng)})
-    ext = Extremes(table, ("heavy", "plain"), "segment")
-    auto = exceedance(ext, n_boot=0, distribution="auto")
-    assert auto["heavy"].distribution == "gev" and auto["plain"].distribution == "gumbel"
-    given = exceedance(ext, n_boot=0, distribution={"plain": "gev"})
-    assert given["plain"].distribution == "gev" and given["heavy"].distribution == "gumbel"
