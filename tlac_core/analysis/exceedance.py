@@ -39,7 +39,8 @@ from tlac_core.analysis.segments import segment_table
 from tlac_core.schema import ConfigError
 
 __all__ = ["EXTREME_CHANNELS", "Extremes", "ExceedanceCurve", "extremes", "plotting_positions",
-           "fit_extremes", "exceedance_curve", "exceedance", "compare", "isf", "check_sample", "distribution_of"]
+           "fit_extremes", "exceedance_curve", "exceedance", "compare", "isf", "check_sample", "distribution_of",
+           "cluster_bootstrap"]
 
 #: extreme channel -> segment-table column it is the maximum of
 EXTREME_CHANNELS = {"tower_base_fa": "tower_base_fa_max", "blade_root_moop": "blade_root_moop_max",
@@ -185,6 +186,32 @@ def fit_extremes(values, distribution: str = "gumbel") -> tuple[float, ...]:
     return (float(c), mu + sd * float(loc), sd * float(scale))
 
 
+def cluster_bootstrap(statistic, inverse, n_labels: int, n_boot: int, size: int, seed, confidence: float):
+    """Percentile interval of ``statistic(indices)`` (an array of ``size``) over ``n_boot``
+    resamples of whole clusters: each draws ``n_labels`` of the labels 0..n_labels-1 of
+    ``inverse`` (one per value) with replacement and passes the indices of their values.
+    Returns (lower, upper, n_failed); a resample whose statistic raises ConfigError,
+    ValueError or FloatingPointError (degenerate, e.g. all values equal) is left out and
+    counted, and the interval is NaN when every resample failed or ``n_boot`` is 0."""
+    boot = np.full((n_boot, size), np.nan)
+    rng = np.random.default_rng(seed)
+    members = [np.flatnonzero(inverse == k) for k in range(n_labels)]
+    for b in range(n_boot):
+        sel = np.concatenate([members[k] for k in rng.integers(0, n_labels, n_labels)])
+        try:
+            boot[b] = statistic(sel)
+        except (ConfigError, ValueError, FloatingPointError):
+            pass
+    failed = int(np.isnan(boot).all(axis=1).sum()) if n_boot else 0
+    if n_boot and failed < n_boot:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            lower, upper = np.nanquantile(boot, [(1 - confidence) / 2, (1 + confidence) / 2], axis=0)
+    else:
+        lower = upper = np.full(size, np.nan)
+    return lower, upper, failed
+
+
 def exceedance_curve(values, *, channel: str = "", groups=None, plotting_position: str = "weibull",
                      distribution: str = "gumbel", probabilities: Sequence[float] = (0.1, 0.01),
                      n_boot: int = 200, seed: int | np.random.Generator = 0, confidence: float = 0.9,
@@ -212,22 +239,9 @@ def exceedance_curve(values, *, channel: str = "", groups=None, plotting_positio
         raise ConfigError("groups", labels.tolist(),
                           "at least 2 distinct seeds for the bootstrap (or n_boot=0)")
     all_p = np.concatenate([grid, targets])
-    boot = np.full((n_boot, all_p.size), np.nan)
-    rng = np.random.default_rng(seed)
-    members = [np.flatnonzero(inverse == k) for k in range(labels.size)]
-    for b in range(n_boot):
-        sample = x[np.concatenate([members[k] for k in rng.integers(0, labels.size, labels.size)])]
-        try:
-            boot[b] = isf(distribution, all_p, fit_extremes(sample, distribution))
-        except (ConfigError, ValueError, FloatingPointError):
-            pass  # a degenerate resample (e.g. all values equal): left out, counted in n_failed
-    failed = int(np.isnan(boot).all(axis=1).sum()) if n_boot else 0
-    if n_boot and failed < n_boot:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            lower, upper = np.nanquantile(boot, [(1 - confidence) / 2, (1 + confidence) / 2], axis=0)
-    else:
-        lower = upper = np.full(all_p.size, np.nan)
+    lower, upper, failed = cluster_bootstrap(
+        lambda sel: isf(distribution, all_p, fit_extremes(x[sel], distribution)), inverse, labels.size, n_boot,
+        all_p.size, seed, confidence)
     k = grid.size
     return ExceedanceCurve(
         channel=channel, values=x[order], probability=plotting_positions(x.size, plotting_position),

@@ -18,14 +18,13 @@ at the two-sided (1 - confidence) level.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from tlac_core.analysis.exceedance import DISTRIBUTIONS, Extremes, fit_extremes
+from tlac_core.analysis.exceedance import DISTRIBUTIONS, Extremes, cluster_bootstrap, fit_extremes
 from tlac_core.analysis.tail import (
     TailFit,
     better_fit,
@@ -144,23 +143,12 @@ def paired_change(base, tlac, groups, probabilities: Sequence[float] = (0.1, 0.0
     else:
         lb, lt = _loads(estimator, xb, p), _loads(estimator, xt, p)
     change = 100.0 * (lt - lb) / lb
-    boot = np.full((n_boot, p.size), np.nan)
-    rng = np.random.default_rng(seed)
-    members = [np.flatnonzero(inverse == k) for k in range(labels.size)]
-    for b in range(n_boot):
-        sel = np.concatenate([members[k] for k in rng.integers(0, labels.size, labels.size)])
-        try:
-            rb, rt = _loads(estimator, xb[sel], p, start_b), _loads(estimator, xt[sel], p, start_t)
-        except (ConfigError, ValueError, FloatingPointError):
-            continue  # a degenerate resample (all values equal): left out, counted in n_failed
-        boot[b] = 100.0 * (rt - rb) / rb
-    failed = int(np.isnan(boot).all(axis=1).sum()) if n_boot else 0
-    if n_boot and failed < n_boot:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            lo, hi = np.nanquantile(boot, [(1 - confidence) / 2, (1 + confidence) / 2], axis=0)
-    else:
-        lo = hi = np.full(p.size, np.nan)
+
+    def resampled(sel):
+        rb, rt = _loads(estimator, xb[sel], p, start_b), _loads(estimator, xt[sel], p, start_t)
+        return 100.0 * (rt - rb) / rb
+
+    lo, hi, failed = cluster_bootstrap(resampled, inverse, labels.size, n_boot, p.size, seed, confidence)
     notes = tuple(w for w in (resolution_warning(float(pk), int(xb.size)) for pk in p) if w)
     return LoadChange(channel, estimator, p, lb, lt, change, lo, hi, float(confidence), int(xb.size),
                       int(labels.size), int(n_boot), failed, notes)
