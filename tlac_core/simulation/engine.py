@@ -98,10 +98,15 @@ def simulate(
     x0: np.ndarray,
     torque0: np.ndarray,
     progress: Progress | None = None,
+    compiled: bool = False,
 ) -> SimulationResult:
     """Run ``duration`` [s] for all cases of ``field`` from states ``x0`` (n, n_states) and
     generator torque ``torque0`` [N m, low-speed shaft] (n,). ``stages`` run in order each step;
-    the last one must write ``pitch_reference`` and ``generator_torque_reference``."""
+    the last one must write ``pitch_reference`` and ``generator_torque_reference``.
+
+    ``compiled``: the plant's part of each step (RK4, wind samples, measurement) as one compiled
+    call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
+    reference, kept for cross-checks and for instrumented profiling)."""
     started = time.perf_counter()
     L, dt = model.layout, sim.dt
     n = x0.shape[0]
@@ -112,68 +117,37 @@ def simulate(
     tau = model.turbine.generator.time_constant
     x = np.array(x0, dtype=float)
     torque = np.array(torque0, dtype=float)
-    hub = (np.zeros((n, 1)),) * 3
-
-    def hub_wind(t: float) -> np.ndarray:
-        return field.sample(t, *hub)[0][:, 0]
-
-    def measure(t: float, x: np.ndarray, pitch_ref: np.ndarray, inflow=None):
-        if inflow is None:
-            inflow = field.sample(t, *model.element_positions(x))
-        ev = model.derivatives(x, pitch_ref, torque, inflow)
-        signals: Signals = model.channels(x, ev, torque, pitch_ref)
-        signals["hub_wind_speed"] = hub_wind(t)
-        signals["time"] = np.full(n, t)
-        return ev, signals
+    plant = _CompiledLoop(model, field, tau, dt) if compiled else _NumpyLoop(model, field, tau, dt)
 
     pitch_ref = x[:, L.PITCH].copy()
-    ev, signals = measure(0.0, x, pitch_ref)
+    signals = plant.measure(0.0, x, pitch_ref, torque)
     signals["generator_torque_reference"] = torque.copy()
     for stage in stages:
         stage.reset(signals, dt)
     stage_outputs: dict[str, Channel] = {}
     for stage in stages:
         stage_outputs.update(stage.outputs)
-    plant = list(CHANNELS) + [f"{b}_{i + 1}" for b in BLADE_CHANNELS for i in range(3)] + ["hub_wind_speed"]
-    recorded = plant + [k for k in stage_outputs if k not in plant]
+    names = list(CHANNELS) + [f"{b}_{i + 1}" for b in BLADE_CHANNELS for i in range(3)] + ["hub_wind_speed"]
+    recorded = names + [k for k in stage_outputs if k not in names]
     rec = Recorder(recorded, n, n_out, sim.decimation)
 
-    inflow_end = None  # the stage-4 sample of the previous step
     for k in range(n_steps):
         t = k * dt
         if k:
-            ev, signals_t = measure(t, x, pitch_ref, inflow_end)
-            signals.update(signals_t)
+            signals.update(plant.next_signals)
         for stage in stages:
             stage.step(signals)
         pitch_ref = signals["pitch_reference"]
         torque_ref = signals["generator_torque_reference"]
         rec.add(k, np.stack([signals[name] for name in recorded]))
-
-        # RK4 over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand
-        k1 = ev.dx
-        k1[:, L.PITCH_RATE] = model.pitch_acceleration(x, pitch_ref)
-        q_half = _torque_lag(torque, torque_ref, tau, 0.5 * dt)
-        q_end = _torque_lag(torque, torque_ref, tau, dt)
-        x2 = x + 0.5 * dt * k1
-        inflow_half = field.sample(t + 0.5 * dt, *model.element_positions(x2))
-        k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
-        k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
-        x4 = x + dt * k3
-        inflow_end = field.sample(t + dt, *model.element_positions(x4))
-        k4 = model.derivatives(x4, pitch_ref, q_end, inflow_end).dx
-        x += (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        model.enforce_limits(x)
-        torque = q_end
-        if not np.all(np.isfinite(x[:, : L.INDUCTION])):
-            bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
+        if not plant.advance(x, torque, pitch_ref, torque_ref, t, (k + 1) * dt, k + 1 < n_steps):
+            bad = np.flatnonzero(~np.all(np.isfinite(x[:, : L.INDUCTION]), axis=1))
             raise FloatingPointError(f"simulation diverged at t = {t + dt:.2f} s in case(s) {bad.tolist()}")
         if progress is not None and (k % 200 == 0 or k == n_steps - 1):
             progress(k + 1, n_steps)
 
-    # the last output sample at t = duration
-    ev, signals_t = measure(n_steps * dt, x, pitch_ref)
-    signals.update(signals_t)
+    # the last output sample at t = duration (a fresh wind sample at the final states)
+    signals.update(plant.measure(n_steps * dt, x, pitch_ref, torque))
     signals["generator_torque_reference"] = torque_ref
     rec.add(n_steps, np.stack([signals[name] for name in recorded]))
     channels = rec.result()
@@ -185,3 +159,85 @@ def simulate(
     units = {**CHANNELS, **{f"{b}_{i + 1}": c for b, c in BLADE_CHANNELS.items() for i in range(3)},
              **ACTUAL_WIND_CHANNELS, **stage_outputs}
     return SimulationResult(times, channels, {k: units[k] for k in channels}, time.perf_counter() - started)
+
+
+class _NumpyLoop:
+    """The plant's part of a step driven from numpy (the reference path).
+
+    ``measure`` gives the signals at the step start; ``advance`` integrates over the step (RK4,
+    states updated in place) and keeps the next step's measurement in ``next_signals``."""
+
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float):
+        self.model, self.field, self.tau, self.dt = model, field, tau, dt
+        n = field.n_cases
+        self._hub = (np.zeros((n, 1)),) * 3
+        self.k1: np.ndarray | None = None
+        self.next_signals: Signals = {}
+
+    def _signals(self, t, x, pitch_ref, torque, inflow) -> Signals:
+        ev = self.model.derivatives(x, pitch_ref, torque, inflow)
+        self.k1 = ev.dx
+        signals: Signals = self.model.channels(x, ev, torque, pitch_ref)
+        signals["hub_wind_speed"] = self.field.sample(t, *self._hub)[0][:, 0]
+        signals["time"] = np.full(x.shape[0], t)
+        return signals
+
+    def measure(self, t, x, pitch_ref, torque) -> Signals:
+        return self._signals(t, x, pitch_ref, torque, self.field.sample(t, *self.model.element_positions(x)))
+
+    def advance(self, x, torque, pitch_ref, torque_ref, t, t_next, measure_next: bool) -> bool:
+        """One RK4 step from ``t`` [s]; the next measurement at ``t_next`` [s] ((k + 1) dt, which
+        may differ from t + dt in the last bit); False when a mechanical state is not finite."""
+        model, field, dt, L = self.model, self.field, self.dt, self.model.layout
+        # RK4 over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand
+        k1 = self.k1
+        k1[:, L.PITCH_RATE] = model.pitch_acceleration(x, pitch_ref)
+        q_half = _torque_lag(torque, torque_ref, self.tau, 0.5 * dt)
+        q_end = _torque_lag(torque, torque_ref, self.tau, dt)
+        x2 = x + 0.5 * dt * k1
+        inflow_half = field.sample(t + 0.5 * dt, *model.element_positions(x2))
+        k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
+        k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
+        x4 = x + dt * k3
+        inflow_end = field.sample(t + dt, *model.element_positions(x4))
+        k4 = model.derivatives(x4, pitch_ref, q_end, inflow_end).dx
+        x += (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        model.enforce_limits(x)
+        torque[:] = q_end
+        if not np.all(np.isfinite(x[:, : L.INDUCTION])):
+            return False
+        if measure_next:  # the end sample serves the next step's start (see the module doc)
+            self.next_signals = self._signals(t_next, x, pitch_ref, torque, inflow_end)
+        return True
+
+
+class _CompiledLoop:
+    """The same as :class:`_NumpyLoop`, each step one compiled call."""
+
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float):
+        from tlac_core.simulation.compiled_step import CompiledPlant  # numba compiles on first use
+
+        self.plant = CompiledPlant(model, field)
+        self.names = model.channel_names
+        self.dt = dt
+        self.lag_half = math.exp(-0.5 * dt / tau) if tau > 0 else 0.0
+        self.lag_end = math.exp(-dt / tau) if tau > 0 else 0.0
+        self.k1: np.ndarray | None = None
+        self.next_signals: Signals = {}
+
+    def _signals(self, t, channels, hub) -> Signals:
+        signals: Signals = dict(zip(self.names, channels, strict=True))
+        signals["hub_wind_speed"] = hub
+        signals["time"] = np.full(hub.shape[0], t)
+        return signals
+
+    def measure(self, t, x, pitch_ref, torque) -> Signals:
+        self.k1, channels, hub = self.plant.measure(t, x, pitch_ref, torque)
+        return self._signals(t, channels, hub)
+
+    def advance(self, x, torque, pitch_ref, torque_ref, t, t_next, measure_next: bool) -> bool:
+        ok, channels, hub = self.plant.advance(x, torque, pitch_ref, torque_ref, self.k1, t, self.dt, t_next,
+                                               self.lag_half, self.lag_end, measure_next)
+        if ok and measure_next:
+            self.next_signals = self._signals(t_next, channels, hub)
+        return ok

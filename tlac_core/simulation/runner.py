@@ -52,7 +52,8 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
                                  setup.turbine.rotor_diameter)
     x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
     stages = setup.stages(model, cases, cache)
-    return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress)
+    return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress,
+                    compiled=setup.compiled_stages)
 
 
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str) -> tuple[list[dict[str, np.ndarray]], dict, float]:
