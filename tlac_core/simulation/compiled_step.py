@@ -133,8 +133,8 @@ def _advance(x, torque, pitch_ref, torque_ref, k1, t, dt, t_next, lag_half, lag_
 #: the kernels' fixed arguments of a batch (a named tuple: numba caches functions taking tuples)
 _Fixed = namedtuple("_Fixed", "geo cl cd par load_par nodes box_index speed sigma cos_t sin_t dx dy dz inv_zh det")
 #: the scratch arrays of a step
-_Scratch = namedtuple("_Scratch", "sums acc_f case cases no_elem zeros hub q_half q_end x2 k2 k3 k4 t_half t_end t_meas "
-                                  "pos inflow_half inflow_end")
+_Scratch = namedtuple("_Scratch", "sums acc_f case cases no_elem zeros hub q_half q_end x2 k2 k3 k4 t_half t_end "
+                                  "t_meas pos inflow_half inflow_end")
 
 
 class CompiledPlant:
