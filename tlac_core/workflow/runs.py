@@ -10,6 +10,7 @@ from tlac_core.config import Case
 from tlac_core.schema import ConfigError
 from tlac_core.simulation.runner import DEFAULT_BATCH, RunSummary, run_cases
 from tlac_core.simulation.setup import Setup
+from tlac_core.workflow.snapshots import load_snapshot, save_snapshot
 
 __all__ = ["case_row", "load_runs", "ensure_runs", "missing_cases"]
 
@@ -27,17 +28,30 @@ def missing_cases(store, setup: Setup, cases: Sequence[Case]) -> list[Case]:
 
 
 def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
-    """The stored channels of ``cases`` run with ``setup``; raises ConfigError when one is missing."""
-    entries, rows, units = [], [], None
-    for c in cases:
-        e = store.get(store.key_for(setup.key_spec(c)))
+    """The stored channels of ``cases`` run with ``setup``; raises ConfigError when one is missing.
+
+    A set read once is kept as a snapshot (:mod:`tlac_core.workflow.snapshots`) and read from
+    it the next time, while all its entries are still in the store."""
+    keys = [store.key_for(setup.key_spec(c)) for c in cases]
+    rows = [case_row(c) for c in cases]
+    root = getattr(store, "root", None)
+    missing = [c for c, k in zip(cases, keys, strict=True) if not store.contains(k)]
+    if root is not None and not missing:
+        snap = load_snapshot(root, keys, rows)
+        if snap is not None:
+            return snap
+    entries, units = [], None
+    for c, key in zip(cases, keys, strict=True):
+        e = store.get(key)
         if e is None:
             raise ConfigError("runs", c.label, f"a stored run of this case with setup {setup.digest} "
                               "(run `tlac simulate` first)")
         entries.append(e.arrays)
-        rows.append(case_row(c))
         units = units or {k: tuple(v) for k, v in e.meta.get("units", {}).items()}
-    return RunData.from_cases(entries, rows, units or {})
+    data = RunData.from_cases(entries, rows, units or {})
+    if root is not None and getattr(store, "writable", True):
+        save_snapshot(root, keys, data)
+    return data
 
 
 def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, progress=None,

@@ -1,0 +1,114 @@
+"""Set snapshots: the stacked channels of a set of stored runs in one file, so a set loads fast.
+
+Loading a set entry by entry reads and verifies some 90 arrays per run (about 25 ms a run, 2.5 s
+for the reference set and its threshold set, the dashboard's first view). A snapshot is the
+RunData of one ordered list of store keys: one ``.npy`` of shape (n_channels, n_cases, n_t)
+and a JSON header (channel names, units, the time grid, the keys, the SHA-256 of the array).
+It is derived data under ``<store root>/snapshots/``, named by a digest of the keys (an entry's
+content is fixed by its key, so the same keys give the same data). A snapshot is used only when
+every one of its keys is still in the store and its checksum holds; anything else (missing,
+corrupt, another format) reads as a miss and the caller loads entry by entry and writes a fresh
+one. Nothing is unpickled (``allow_pickle=False``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from tlac_core.analysis.runs import CASE_COLUMNS, RunData
+
+__all__ = ["snapshot_path", "load_snapshot", "save_snapshot", "FORMAT"]
+
+log = logging.getLogger(__name__)
+
+FORMAT = 1
+#: snapshots kept (least recently used removed first): the sets a session goes back to
+#: (baseline, threshold set, a few parameter sets), bounded on disk (~100 MB each for 700 s sets)
+MAX_SNAPSHOTS = 8
+_MAX_HEADER = 1 << 22  # bytes; a header is a few kB per case
+
+
+def snapshot_path(root: str | os.PathLike, keys: Sequence[str]) -> Path:
+    """Where the snapshot of ``keys`` (in this order) lives under the store ``root``."""
+    digest = hashlib.sha256(("\n".join(["tlac-snapshot", str(FORMAT), *keys])).encode()).hexdigest()[:32]
+    return Path(root) / "snapshots" / digest
+
+
+def _sha256(a: np.ndarray) -> str:
+    return hashlib.sha256(memoryview(np.ascontiguousarray(a)).cast("B")).hexdigest()
+
+
+def load_snapshot(root: str | os.PathLike, keys: Sequence[str], case_rows: Sequence[dict]) -> RunData | None:
+    """The RunData of ``keys`` from its snapshot, or None (no snapshot, or not valid)."""
+    base = snapshot_path(root, keys)
+    try:
+        with open(base.with_suffix(".json"), "rb") as f:
+            raw = f.read(_MAX_HEADER + 1)
+        if len(raw) > _MAX_HEADER:
+            raise ValueError("header too large")
+        head = json.loads(raw)
+        if head.get("format") != FORMAT or head.get("keys") != list(keys):
+            raise ValueError("another format or other keys")
+        stack = np.load(base.with_suffix(".npy"), allow_pickle=False)
+        names = head["channels"]
+        time = np.asarray(head["time"], dtype=float)
+        if stack.shape != (len(names), len(keys), time.size) or _sha256(stack) != head["sha256"]:
+            raise ValueError("shape or checksum mismatch")
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        log.warning("snapshot %s unusable (%s); loading the runs one by one", base.name, exc)
+        return None
+    with contextlib.suppress(OSError):
+        os.utime(base.with_suffix(".npy"))  # recently used: pruned last
+    channels = {name: stack[i] for i, name in enumerate(names)}
+    units = {k: tuple(v) for k, v in head["units"].items()}
+    return RunData(time, channels, pd.DataFrame(list(case_rows), columns=list(CASE_COLUMNS)), units)
+
+
+def save_snapshot(root: str | os.PathLike, keys: Sequence[str], data: RunData) -> Path | None:
+    """Write the snapshot of ``data`` (the runs of ``keys``); None when its channels do not share
+    one dtype or the directory is not writable (a snapshot is an optimisation, never required)."""
+    names = list(data.channels)
+    dtypes = {data.channels[n].dtype for n in names}
+    if len(dtypes) != 1 or not names:
+        return None
+    stack = np.stack([np.asarray(data.channels[n]) for n in names])
+    head = {"format": FORMAT, "keys": list(keys), "channels": names, "time": data.time.tolist(),
+            "units": {k: list(v) for k, v in data.units.items()}, "sha256": _sha256(stack)}
+    base = snapshot_path(root, keys)
+    tmp = base.parent / f".{base.name}.{os.getpid()}.tmp"
+    try:
+        base.parent.mkdir(parents=True, exist_ok=True)
+        with open(tmp.with_suffix(".npy"), "wb") as f:
+            np.save(f, stack, allow_pickle=False)
+        tmp.with_suffix(".json").write_text(json.dumps(head))
+        os.replace(tmp.with_suffix(".npy"), base.with_suffix(".npy"))  # the array first: the header
+        os.replace(tmp.with_suffix(".json"), base.with_suffix(".json"))  # names its checksum
+    except OSError as exc:
+        log.warning("snapshot %s not written (%s)", base.name, exc)
+        for p in (tmp.with_suffix(".npy"), tmp.with_suffix(".json")):
+            p.unlink(missing_ok=True)
+        return None
+    _prune(base.parent)
+    return base
+
+
+def _prune(directory: Path) -> None:
+    """Remove all but the :data:`MAX_SNAPSHOTS` most recently used snapshots."""
+    try:
+        arrays = sorted(directory.glob("*.npy"), key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in arrays[MAX_SNAPSHOTS:]:
+        for p in (old, old.with_suffix(".json")):
+            p.unlink(missing_ok=True)
