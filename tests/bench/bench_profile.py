@@ -1,5 +1,7 @@
 """Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC,
-with the Python stages (the previous path) and the compiled stages side by side.
+with the Python stages (the previous path), the compiled stages, and the compiled stages with the
+compiled plant step (the default path, tlac_core/simulation/compiled_step.py: kernels and RK4 in
+one call, timed as one category) side by side.
 
 Every callable the time loop uses is wrapped with a CPU-time accumulator (``time.thread_time``:
 this thread's CPU seconds, so other processes on a shared machine distort it less than wall time;
@@ -25,6 +27,7 @@ from tlac_core.control.tlac import ThresholdTable, TlacParams
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.simulation import engine
 from tlac_core.simulation.cases import reference_set
+from tlac_core.simulation.compiled_step import CompiledPlant
 from tlac_core.simulation.initial import initial_conditions
 from tlac_core.simulation.setup import default_setup
 from tlac_core.simulation.tlac_setup import TlacSetup
@@ -52,8 +55,9 @@ def _tlac_setup(setup):
     return TlacSetup(**base, tlac=TlacParams(), thresholds=thr, cutoff=0.05)
 
 
-def profile(setup, cases, cache) -> dict:
-    """Seconds per category for one simulate() call on ``cases``."""
+def profile(setup, cases, cache, compiled_step: bool = False) -> dict:
+    """Seconds per category for one simulate() call on ``cases``; with ``compiled_step`` the
+    plant's part of a step is one compiled call, timed as one category."""
     acc: dict[str, float] = {}
     model = setup.model()
     field = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
@@ -63,16 +67,19 @@ def profile(setup, cases, cache) -> dict:
     for name in ("derivatives", "element_positions", "channels", "pitch_acceleration", "enforce_limits"):
         setattr(model, name, _timed(acc, "physics kernels", getattr(model, name)))
     field.sample = _timed(acc, "wind sampling", field.sample)
+    original_advance = CompiledPlant.advance
+    CompiledPlant.advance = _timed(acc, "compiled plant step (kernels, RK4)", original_advance)
     for s in stages:
         s.step = _timed(acc, f"stage {type(s).__name__}", s.step)
     original_add = engine.Recorder.add
     engine.Recorder.add = _timed(acc, "recorder", original_add)
     try:
         t0, w0 = time.thread_time(), time.perf_counter()
-        res = engine.simulate(model, field, stages, setup.sim, DURATION, x0, q0)
+        res = engine.simulate(model, field, stages, setup.sim, DURATION, x0, q0, compiled=compiled_step)
         total, wall = time.thread_time() - t0, time.perf_counter() - w0
     finally:
         engine.Recorder.add = original_add
+        CompiledPlant.advance = original_advance
     acc["RK4 and bookkeeping"] = total - sum(acc.values())
     acc["total"] = total
     acc["wall"] = wall
@@ -89,10 +96,11 @@ def main() -> dict:
     runs = []
     for name, s0 in (("baseline", setup), ("tlac", _tlac_setup(setup))):
         for path in ("python", "compiled"):
-            runs.append((f"{name}, {path} stages", dataclasses.replace(s0, compiled_stages=path == "compiled")))
-    for label, s in runs:
-        profile(s, cases[:1], cache)  # warm: numba loads, tables
-        acc = profile(s, cases, cache)
+            runs.append((f"{name}, {path} stages", dataclasses.replace(s0, compiled_stages=path == "compiled"), False))
+        runs.append((f"{name}, compiled stages and step", dataclasses.replace(s0, compiled_stages=True), True))
+    for label, s, step in runs:
+        profile(s, cases[:1], cache, step)  # warm: numba loads, tables
+        acc = profile(s, cases, cache, step)
         print(f"{label}: {N_CASES} cases x {DURATION:g} s, dt {setup.sim.dt:g} s, {n_steps} steps, "
               f"{acc['total']:.2f} CPU-s ({1e3 * acc['total'] / n_steps:.3f} ms per step of the batch; "
               f"{acc['wall']:.2f} s wall)")
@@ -102,6 +110,7 @@ def main() -> dict:
         out[label] = {k: v / n_steps for k, v in acc.items()}
     for name in ("baseline", "tlac"):
         py, co = out[f"{name}, python stages"]["total"], out[f"{name}, compiled stages"]["total"]
-        print(f"{name}: compiled stages / python stages = {co / py:.2f} of the CPU time per step "
-              f"({1e3 * py:.3f} -> {1e3 * co:.3f} ms)")
+        st = out[f"{name}, compiled stages and step"]["total"]
+        print(f"{name}: CPU time per step, python stages {1e3 * py:.3f} ms; compiled stages {1e3 * co:.3f} ms "
+              f"({py / co:.2f}x); compiled stages and step {1e3 * st:.3f} ms ({py / st:.2f}x the python-stage path)")
     return out
