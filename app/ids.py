@@ -9,7 +9,7 @@ from __future__ import annotations
 from enum import StrEnum
 
 __all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "PRESET", "preset", "param", "param_error", "export", "graph",
-           "caption", "card", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
+           "caption", "card", "set_note", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
 
 
 class Ids(StrEnum):
@@ -59,6 +59,11 @@ class Ids(StrEnum):
     HIST_B = "history-b"
     HIST_LOAD = "history-load"
     HIST_MESSAGE = "history-message"
+    # the set to view (app.views.imported): tlac's simulated set or an imported one
+    DATA_SET = "data-set"
+    DATA_SET_NOTE = "data-set-note"
+    IMP_RUN = "imported-run"
+    IMP_CHANNELS = "imported-channels"
 
 
 PARAM = "param"
@@ -98,6 +103,11 @@ def param_error(name: str) -> dict:
 def export(figure: str, fmt: str) -> dict:
     """The export button of ``figure`` in ``fmt`` (one of EXPORT_FORMATS)."""
     return {"type": EXPORT, "figure": figure, "fmt": fmt}
+
+
+def set_note(tab: str) -> str:
+    """The line atop tab ``tab`` saying whether it applies to the chosen set."""
+    return f"set-note-{tab}"
 
 
 def graph(figure: str) -> str:

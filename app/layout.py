@@ -8,7 +8,7 @@ from dash import dcc, html
 
 from app.ids import Ids
 from app.services import check_params, default_values, params_digest
-from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation
+from app.views import closed_loop, energy, estimation, exceedance, history, imported, panel, preview, run, separation
 
 __all__ = ["shell", "TABS"]
 
@@ -20,6 +20,7 @@ TABS = {
     "exceedance": ("Exceedance", exceedance.layout),
     "energy": ("Energy", energy.layout),
     "history": ("History", history.layout),
+    "imported": ("Imported", imported.layout),
 }
 
 
@@ -51,8 +52,8 @@ def shell(actx) -> html.Div:
     missing, total = svc.baseline_status()
     ready = missing == 0
     tabs = dcc.Tabs(id=Ids.TABS, value="estimation", className="tabs", children=[
-        dcc.Tab(label=label, value=value, children=build(svc), id=f"tab-{value}", className="tab",
-                selected_className="tab-selected")
+        dcc.Tab(label=label, value=value, children=[imported.tab_note(value), build(svc)], id=f"tab-{value}",
+                className="tab", selected_className="tab-selected")
         for value, (label, build) in TABS.items()])
     return html.Div(className="app", children=[
         *_stores(actx, ready, missing, total),
@@ -60,6 +61,7 @@ def shell(actx) -> html.Div:
         html.Div(className="body", children=[
             panel.layout(upload_max_bytes=actx.settings.upload_max_bytes, threshold_note=svc.threshold_note()),
             html.Main(className="main", children=[
+                imported.chooser(svc),
                 run.layout(),
                 html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(
                     {"ready": ready, "missing": missing, "total": total})),

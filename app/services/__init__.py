@@ -18,6 +18,7 @@ from app.services.data import (
     Preview,
     Services,
 )
+from app.services.imported import SIMULATED, ImportedSet
 from app.services.params import (
     PANEL_ORDER,
     ParamCheck,
@@ -42,4 +43,4 @@ __all__ = ["Services", "ParamField", "ParamCheck", "Preview", "ClosedLoop", "Exc
            "BaselineMissing", "ConfigError", "StoreError", "param_fields", "check_params", "default_values",
            "values_of", "params_digest", "params_key", "params_toml", "params_from_toml", "decode_upload",
            "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER", "preset_names", "preset_values", "preset_name",
-           "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE"]
+           "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE", "SIMULATED", "ImportedSet"]

@@ -31,6 +31,7 @@ import pandas as pd
 
 from app.services.errors import BaselineMissing
 from app.services.history import HistoryMixin
+from app.services.imported import ImportedMixin
 from app.services.memo import Memo
 from app.services.params import params_key
 from tlac_core.analysis.coherence import estimation_coherence
@@ -138,7 +139,7 @@ def _executor(workers: int):
     ex.shutdown(wait=True)
 
 
-class Services(HistoryMixin):
+class Services(HistoryMixin, ImportedMixin):
     """The data of one case set in one store, for one app process.
 
     ``cache_dir`` None is tlac_core's default store (``$TLAC_CACHE_DIR`` or ``cached_runs/``);

@@ -94,6 +94,7 @@ def register_all(app, ctx: AppContext) -> None:
         exceedance,
         exports,
         history,
+        imported,
         panel,
         preview,
         result,
@@ -103,5 +104,5 @@ def register_all(app, ctx: AppContext) -> None:
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
-                   exports):
+                   exports, imported):
         module.register(app, ctx)
