@@ -1,11 +1,11 @@
 """The imported side of the services: runs of other tools (``tlac runs import``) in the store,
-grouped into sets by their import label, format and turbine, and the analyses that need only the
+grouped into sets by their import label and turbine, and the analyses that need only the
 mapped channels (segment statistics, exceedance, DELs, energy). Read-only: nothing here writes to
 the store, runs a simulation or replays TLAC on an imported set.
 
 A set's one name, wherever it shows (set chooser, figure titles, export file names), is
-``imported: <label>, <format>, <file>`` (:attr:`ImportedSet.title`; several files are listed,
-more than three as a count).
+``imported: <label>, <format>, <file>`` (:attr:`ImportedSet.title`; several formats are joined
+by '/', several files listed, more than three as a count).
 """
 
 from __future__ import annotations
@@ -32,14 +32,18 @@ SEGMENT_LENGTH_S = 100.0
 
 @dataclasses.dataclass(frozen=True)
 class ImportedSet:
-    """Imported runs sharing one label, format and turbine (``turbine`` None: not given at import)."""
+    """Imported runs sharing one label and turbine (``turbine`` None: not given at import)."""
 
-    set_id: str  #: stable id of (label, format, turbine): the set chooser's value
+    set_id: str  #: stable id of (label, turbine): the set chooser's value
     label: str
-    format: str
     turbine: str | None
     files: tuple[str, ...]  #: source file names, in import order
+    formats: tuple[str, ...]  #: each file's format (openfast-outb-2, hawc2-binary, ...)
     keys: tuple[str, ...]  #: store keys, in import order
+
+    @property
+    def format(self) -> str:
+        return "/".join(dict.fromkeys(self.formats))
 
     @property
     def title(self) -> str:
@@ -52,8 +56,8 @@ class ImportedSet:
         return self.turbine in KNOWN_TURBINES
 
 
-def _set_id(label: str, fmt: str, turbine: str | None) -> str:
-    text = json.dumps([label, fmt, turbine], ensure_ascii=True)
+def _set_id(label: str, turbine: str | None) -> str:
+    text = json.dumps([label, turbine], ensure_ascii=True)
     return "imp-" + hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -65,10 +69,11 @@ def group_imported(rows) -> list[ImportedSet]:
         if s.get("kind") != "imported":
             continue
         label = str(s.get("label") or s.get("source") or "?")
-        groups.setdefault((label, str(s.get("format") or "?"), s.get("turbine")), []).append(
-            {"key": row["key"], "file": str(s.get("source") or "?")})
-    return [ImportedSet(_set_id(*g), g[0], g[1], g[2], tuple(m["file"] for m in members),
-                        tuple(m["key"] for m in members)) for g, members in groups.items()]
+        groups.setdefault((label, s.get("turbine")), []).append(
+            {"key": row["key"], "file": str(s.get("source") or "?"), "format": str(s.get("format") or "?")})
+    return [ImportedSet(_set_id(*g), g[0], g[1], tuple(m["file"] for m in members),
+                        tuple(m["format"] for m in members), tuple(m["key"] for m in members))
+            for g, members in groups.items()]
 
 
 class ImportedMixin:
@@ -94,7 +99,16 @@ class ImportedMixin:
     def imported_runs(self, set_id: str):
         """The set's runs as one RunData (ConfigError when they are not on one time grid)."""
         s = self.imported_set(set_id)
-        return self._imported_memo.get(("runs", s.keys), lambda: load_imported(self.store, s.keys))
+
+        def load():
+            try:
+                return load_imported(self.store, s.keys)
+            except ConfigError as err:
+                if err.field != "--key":
+                    raise
+                raise ConfigError("set", s.title, "runs on one time grid, which these are not (import runs of "
+                                  "other grids under another --label; each run's time series still shows)") from None
+        return self._imported_memo.get(("runs", s.keys), load)
 
     def imported_channels(self, set_id: str, run: int = 0) -> list[dict]:
         """``{"array", "name", "unit", "description", "mapped"}`` of every channel of run ``run``
