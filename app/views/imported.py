@@ -114,14 +114,14 @@ def layout(svc) -> html.Div:
 
 # ----------------------------------------------------------------------------- callback bodies
 def set_notes(svc, set_id, tabs: Sequence[str]) -> list:
-    """[chooser note, Run disabled, tab to open (or no update), a note per tab of ``tabs``]."""
+    """[chooser note, Run disabled, tab to open (or no update), then a note per tab of ``tabs``]."""
     st = _state(set_id, 0, ())
     if st.set_id is None:
-        return ["Simulated set: every tab applies; Run runs it closed loop.", False, no_update, [""] * len(tabs)]
+        return ["Simulated set: every tab applies; Run runs it closed loop.", False, no_update, *[""] * len(tabs)]
     try:
         s = svc.imported_set(st.set_id)
     except (ConfigError, StoreError) as err:
-        return [html.Span(f"Cannot open this set: {err}", className="error"), True, no_update, [""] * len(tabs)]
+        return [html.Span(f"Cannot open this set: {err}", className="error"), True, no_update, *[""] * len(tabs)]
     turbine = (f"turbine {s.turbine} is one tlac models, but the replay on imported runs is not in the dashboard "
                "(use the CLI)" if s.known_turbine else
                f"turbine {s.turbine or 'not given at import'} is not one tlac models, so no replay")
@@ -129,7 +129,7 @@ def set_notes(svc, set_id, tabs: Sequence[str]) -> list:
             f"Run is off; the preview strip replays the simulated set ({turbine}).")
     notes = [f"Not for {s.title}: {NOT_APPLICABLE[t]}. This tab shows the simulated set." if t in NOT_APPLICABLE
              else "" for t in tabs]
-    return [note, True, VIEW, notes]
+    return [note, True, VIEW, *notes]
 
 
 def run_controls(svc, set_id) -> list:

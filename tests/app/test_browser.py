@@ -346,3 +346,27 @@ def test_a_failing_job_shows_its_error_and_the_app_stays_usable(page: Page, env,
     page.wait_for_function(
         "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
         "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+
+
+def test_an_imported_set_shows_read_only_and_labelled(page: Page, env, fresh_store, tmp_path, start_server, errors):
+    """An OpenFAST run imported into the store is offered by 'Set to view' under its label;
+    choosing it opens the Imported tab with its time series (labelled), turns Run off and puts
+    the does-not-apply line atop the other tabs."""
+    from tlac_core.cli import main as tlac_main
+
+    fixture = Path(__file__).resolve().parents[1] / "core" / "io" / "fixtures" / "Test2.outb"
+    assert tlac_main(["runs", "import", str(fixture), "--channel-map", "openfast", "--label", "T2",
+                      "--cache-dir", str(fresh_store)]) == 0
+    title = "imported: T2, openfast-outb-2, Test2.outb"
+    url = start_server(fresh_store, env.set_file, tmp_path / "server.log")
+    _open(page, url)
+    page.click(f"#{ids.Ids.DATA_SET}")
+    page.get_by_role("option", name=title).click()
+    _wait_figure(page, "imported-timeseries")
+    assert _data(page, "imported-timeseries", "g.layout.title.text").startswith(title)
+    assert len(_data(page, "imported-timeseries", "g.data")) == 4  # the map's default channels
+    expect(page.locator(f"#{ids.Ids.DATA_SET}")).to_contain_text(title)
+    expect(page.locator(f"#{ids.caption('imported-timeseries')}")).to_contain_text(title)
+    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_disabled()
+    page.click("#tab-estimation")
+    expect(page.locator(f"#{ids.set_note('estimation')}")).to_contain_text(f"Not for {title}")
