@@ -163,3 +163,22 @@ def test_exports_are_named_for_the_set_and_hold_the_figure_data(world):
     with pytest.raises(PreventUpdate):  # the simulated views' buttons are app.views.exports'
         imported.export_figure(world.svc, {"type": "export", "figure": "energy", "fmt": "csv"}, 1, world.ids[T2], 0,
                                [])
+
+
+def test_the_page_holds_the_chooser_the_imported_figures_and_a_note_per_tab(world, tmp_path):
+    import json
+
+    from app import ids, layout
+    from app.jobs import JobRecords
+    from app.settings import AppSettings
+    from app.views import AppContext
+
+    settings = AppSettings(cache_dir=world.svc.cache_dir, warm_up=False)
+    actx = AppContext(svc=world.svc, records=JobRecords(tmp_path / "status", max_jobs=1, timeout_s=60),
+                      settings=settings, uid="imported-test")
+    text = json.dumps(layout.shell(actx).to_plotly_json(), default=lambda o: o.to_plotly_json())
+    for name in imported.FIGURES:
+        assert text.count(f'"{ids.graph(name)}"') == 1, name
+    for tab in layout.TABS:
+        assert text.count(f'"{ids.set_note(tab)}"') == 1, tab
+    assert text.count(f'"id": "{ids.Ids.DATA_SET}"') == 1 and json.dumps(T2) in text
