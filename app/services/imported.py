@@ -90,7 +90,11 @@ class ImportedMixin:
         """Every imported set in the store (re-read on each call: imports come from the CLI)."""
         return group_imported(self.store.entries())
 
-    def imported_set(self, set_id: str) -> ImportedSet:
+    def imported_set(self, set_id) -> ImportedSet:
+        """The imported set ``set_id`` (an ImportedSet passes through: callers that resolved it
+        once spare the store listing)."""
+        if isinstance(set_id, ImportedSet):
+            return set_id
         for s in self.imported_sets():
             if s.set_id == set_id:
                 return s
@@ -127,8 +131,9 @@ class ImportedMixin:
     def imported_series(self, set_id: str, run: int, arrays) -> tuple[np.ndarray, list[tuple[str, str, np.ndarray]]]:
         """time [s] and (name, unit, values) of ``arrays`` of run ``run``, as stored (the file's
         own channels under their names and in their units, mapped ones in SI)."""
-        table = {c["array"]: c for c in self.imported_channels(set_id, run)}
-        entry = self.store.get(self.imported_set(set_id).keys[run])
+        s = self.imported_set(set_id)
+        table = {c["array"]: c for c in self.imported_channels(s, run)}
+        entry = self.store.get(s.keys[run])
         out = []
         for a in arrays:
             if a not in table:
@@ -138,7 +143,7 @@ class ImportedMixin:
 
     def imported_segment_length(self, set_id: str) -> float:
         """[s] the analyses' segment length: 100 s, or the whole run when it is shorter."""
-        runs = self.imported_runs(set_id)
+        runs = self.imported_runs(self.imported_set(set_id))
         span = float(runs.time[-1] - runs.time[0])
         return SEGMENT_LENGTH_S if span >= SEGMENT_LENGTH_S else math.floor(span * 1e6) / 1e6
 
@@ -146,6 +151,6 @@ class ImportedMixin:
         """Segment statistics, exceedance (bootstrap over runs, ``n_boot``), DELs and energy of
         the set (tlac_core.workflow.imported_analysis.ImportedAnalysis), memoised per set."""
         s = self.imported_set(set_id)
-        length = self.imported_segment_length(set_id)
+        length = self.imported_segment_length(s)
         return self._imported_memo.get(("analysis", s.keys, length), lambda: analyse_imported(
             self.store, s.keys, length, n_boot=self.n_boot, seed=0))

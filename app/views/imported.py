@@ -31,6 +31,7 @@ from app.figures.imported import (
 )
 from app.ids import Ids
 from app.services import SIMULATED, ConfigError, StoreError
+from app.services.memo import Memo
 from app.views.common import figure_card, figure_outputs, guarded
 
 __all__ = ["VIEW", "FIGURES", "NOT_APPLICABLE", "ImportedState", "set_options", "chooser", "tab_note", "layout",
@@ -56,6 +57,8 @@ DEFAULT_CHANNELS = ("blade_root_moop_1", "tower_base_fa", "rotor_speed", "pitch"
                     "hub_wind_speed")
 MAX_CHANNELS = 8
 _CHOOSE = "choose an imported set in 'Set to view'"
+#: built figures per (services, figure, state, the set's runs): stored runs never change under a key
+_BUILT = Memo(64)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -169,28 +172,35 @@ def _placeholder(message: str, caption: str) -> FigureData:
 
 
 def figures(svc, st: ImportedState) -> dict:
-    """figure name -> thunk building its FigureData for the chosen imported set."""
+    """figure name -> thunk building its FigureData for the chosen imported set (looked up in the
+    store once, by the first thunk that runs)."""
     if st.set_id is None:
         def choose():
             return _placeholder(_CHOOSE, "This tab shows runs imported with `tlac runs import`: choose one in 'Set "
                                          "to view' above. The simulated set is in the other tabs.")
         return {n: choose for n in FIGURES}
+    found: list = []
+
+    def the_set():
+        if not found:
+            found.append(svc.imported_set(st.set_id))
+        return found[0]
 
     def series():
-        s = svc.imported_set(st.set_id)
+        s = the_set()
         if not 0 <= st.run < len(s.keys):
             raise ConfigError("run", st.run, f"a run index in 0..{len(s.keys) - 1}")
         if not st.channels:
             return _placeholder("choose channels", f"{s.title}: choose one or more channels above.")
-        time, chans = svc.imported_series(st.set_id, st.run, st.channels)
+        time, chans = svc.imported_series(the_set(), st.run, st.channels)
         fd = series_figure(s.title, s.files[st.run], time, chans)
         return fd._replace(caption=f"{s.title}, run {s.files[st.run]}: the stored channels as imported (the file's "
                                    "own in its units, the channel map's tlac channels in SI, shown in MN m, deg, "
                                    "rpm, MW).")
 
     def segments():
-        a, s = svc.imported_analysis(st.set_id), svc.imported_set(st.set_id)
-        length = svc.imported_segment_length(st.set_id)
+        a, s = svc.imported_analysis(the_set()), the_set()
+        length = svc.imported_segment_length(the_set())
         fd = segments_figure(s.title, a.segments, length, s.files)
         if fd.data.shape[1] <= 4:  # run, segment, t_start, t_end: nothing mapped to summarise
             return _placeholder("no mapped load or power channel", f"Not for {s.title}: the segment statistics need "
@@ -200,7 +210,7 @@ def figures(svc, st: ImportedState) -> dict:
                                    "and the energy (columns only for the channels the channel map gave).")
 
     def exceedance():
-        a, s = svc.imported_analysis(st.set_id), svc.imported_set(st.set_id)
+        a, s = svc.imported_analysis(the_set()), the_set()
         if not a.curves:
             return _placeholder("no mapped extreme-load channel", f"Not for {s.title}: the exceedance needs a "
                                 "mapped tower-bottom fore-aft, blade-root flap or shaft moment (import with "
@@ -210,7 +220,7 @@ def figures(svc, st: ImportedState) -> dict:
         return fd._replace(caption=f"{s.title}: the segment maxima with their fitted extreme-value law {band}.")
 
     def dels():
-        a, s = svc.imported_analysis(st.set_id), svc.imported_set(st.set_id)
+        a, s = svc.imported_analysis(the_set()), the_set()
         if not any(c in a.dels.columns for c in ("tower_fa", "blade_flap", "shaft")):
             return _placeholder("no mapped fatigue channel", f"Not for {s.title}: the DELs need a mapped tower-bottom "
                                 "fore-aft moment, blade-root flap moments or shaft moments with azimuth (import with "
@@ -219,7 +229,7 @@ def figures(svc, st: ImportedState) -> dict:
         return fd._replace(caption=f"{s.title}: 1 Hz damage-equivalent loads of each run (rainflow, whole run).")
 
     def energy():
-        a, s = svc.imported_analysis(st.set_id), svc.imported_set(st.set_id)
+        a, s = svc.imported_analysis(the_set()), the_set()
         if a.energy is None:
             return _placeholder("no mapped electrical power", f"Not for {s.title}: the energy needs a mapped "
                                 "electrical power (import with --channel-map).")
@@ -230,11 +240,14 @@ def figures(svc, st: ImportedState) -> dict:
             "imported-dels": dels, "imported-energy": energy}
 
 
-def _config(svc, st: ImportedState, name: str) -> dict:
+def _title(svc, st: ImportedState) -> str:
     try:
-        title = svc.imported_set(st.set_id).title if st.set_id else "imported"
+        return svc.imported_set(st.set_id).title if st.set_id else "imported"
     except (ConfigError, StoreError):
-        title = "imported"
+        return "imported"
+
+
+def _config(title: str, name: str) -> dict:
     return graph_config(imported_export_name(name, title, "png").rsplit(".", 1)[0])
 
 
@@ -243,11 +256,17 @@ def update(svc, active, set_id, run, channels) -> list:
     if active != VIEW:
         raise PreventUpdate
     st = _state(set_id, run, channels)
-    thunks = figures(svc, st)
+    thunks, title = figures(svc, st), _title(svc, st)
+    try:
+        keys = svc.imported_set(st.set_id).keys if st.set_id else ()
+    except (ConfigError, StoreError):
+        keys = None
     out: list = []
     for n in FIGURES:
-        fd = guarded(thunks[n])
-        out += [fd.figure, fd.caption, _config(svc, st, n)]
+        def build(n=n, thunk=thunks[n]):  # a build that raises is not kept
+            return thunk() if keys is None else _BUILT.get((id(svc), n, st, keys), thunk)
+        fd = guarded(build)
+        out += [fd.figure, fd.caption, _config(title, n)]
     return out
 
 
@@ -259,16 +278,12 @@ def export_figure(svc, trigger: Mapping | None, clicks, set_id, run, channels, i
     if fmt not in ids.EXPORT_FORMATS:
         raise PreventUpdate
     st = _state(set_id, run, channels)
-    fd = guarded(figures(svc, st)[name])
-    try:
-        title = svc.imported_set(st.set_id).title if st.set_id else "imported"
-    except (ConfigError, StoreError):
-        title = "imported"
+    fd, title = guarded(figures(svc, st)[name]), _title(svc, st)
     filename = imported_export_name(name, title, fmt)
     if fmt == "csv":
         return [dcc.send_string(data_csv(fd.data), filename, type="text/csv"), f"Saved {filename}."]
     if fmt == "html":
-        return [dcc.send_string(figure_html(fd.figure, _config(svc, st, name)), filename, type="text/html"),
+        return [dcc.send_string(figure_html(fd.figure, _config(title, name)), filename, type="text/html"),
                 f"Saved {filename}."]
     data = image(fd.figure, fmt)
     if data is None:
