@@ -4,7 +4,8 @@ Everything the app shows comes out of a tlac_core function called here; nothing 
 imports tlac_core (app.cli only for the command's error type and entry point; the figure
 builders take tlac_core result objects). :mod:`app.services.params` is the parameter set of the
 control panel; :mod:`app.services.data` the :class:`Services` over one store and case set, which
-memoises what is expensive (:mod:`app.services.memo`).
+memoises what is expensive (:mod:`app.services.memo`);
+:mod:`app.services.imported` the imported sets (other tools' runs), read-only.
 """
 
 from app.services.data import (
