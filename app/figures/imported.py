@@ -23,9 +23,8 @@ from tlac_core.analysis.exceedance import ExceedanceCurve
 __all__ = ["imported_export_name", "series_figure", "segments_figure", "imported_exceedance_figure", "dels_figure",
            "imported_energy_figure", "SEGMENT_LOADS", "DEL_LABELS"]
 
-#: load channels whose segment maxima and minima the table shows (those present)
-SEGMENT_LOADS = ("tower_base_fa", "blade_root_moop", "blade_root_mip_1", "blade_root_mip_2", "blade_root_mip_3",
-                 "shaft_resultant")
+#: load channel -> its short name in the table, for the segment maxima and minima shown (those present)
+SEGMENT_LOADS = {"tower_base_fa": "tower FA", "blade_root_moop": "flap (3 blades)", "shaft_resultant": "shaft"}
 #: DEL name -> label (Woehler exponent as tlac_core.analysis.fatigue uses it)
 DEL_LABELS = {"tower_fa": "tower-bottom fore-aft (m = 4)", "blade_flap": "blade-root flap, one blade (m = 10)",
               "shaft": "shaft (m = 4)"}
@@ -68,6 +67,18 @@ def series_figure(set_title: str, run_name: str, time, series: Sequence[tuple[st
     return FigureData(fig, data, "")
 
 
+def _header(col: str) -> str:
+    """A table header from a unit-bearing column name: ``blade_root_moop_max_MNm`` -> ``flap (3
+    blades) max [MN m]``."""
+    m = re.fullmatch(r"(.*?)_?(MNm|MWh|MW|s)", col)
+    name, unit = (m[1], _UNIT_OF[m[2]]) if m else (col, "")
+    for load, short in SEGMENT_LOADS.items():
+        if name.startswith(load + "_"):
+            name = f"{short} {name[len(load) + 1:]}"
+    name = name.replace("_", " ")
+    return f"{name} [{unit}]" if unit else name
+
+
 def segments_figure(set_title: str, segments: pd.DataFrame, segment_length: float,
                     run_names: Sequence[str]) -> FigureData:
     """Per run (``run_names[case]``) and segment: time span, the maxima and minima of the mapped loads [MN m], energy
@@ -83,7 +94,7 @@ def segments_figure(set_title: str, segments: pd.DataFrame, segment_length: floa
         if c in segments and np.isfinite(segments[c].to_numpy(float)).any():
             cols[column(c, disp)] = to_display(segments[c].to_numpy(float), si, disp)[0]
     data = pd.DataFrame(cols)
-    header = [re.sub(r"_(MNm|MWh|MW|s)$", lambda m: " [" + _UNIT_OF[m[1]] + "]", c) for c in data]
+    header = [_header(c) for c in data]
     cells = [[f"{v:.4g}" for v in data[c]] if pd.api.types.is_float_dtype(data[c]) else data[c].tolist()
              for c in data]
     fig = go.Figure(go.Table(header=dict(values=header, fill_color=COLORS["table_header"], align="left"),
@@ -121,9 +132,9 @@ def imported_exceedance_figure(set_title: str, curves: Mapping[str, ExceedanceCu
                                  "load_MNm": values}),
                    pd.DataFrame({"channel": name, "kind": "fit", "probability": c.p_grid, "load_MNm": fitted,
                                  "band_lower_MNm": lo, "band_upper_MNm": hi})]
-    fig.update_yaxes(type="log", title_text=f"exceedance probability {per}", row=1, col=1)
+    fig.update_yaxes(type="log", dtick=1, title_text=f"exceedance probability {per}", row=1, col=1)
     for j in range(2, len(names) + 1):
-        fig.update_yaxes(type="log", row=1, col=j)
+        fig.update_yaxes(type="log", dtick=1, row=1, col=j)
     apply(fig, f"{set_title} · extreme-load exceedance", height=430, panel_titles=True)
     return FigureData(fig, pd.concat(frames, ignore_index=True), "")
 

@@ -125,9 +125,12 @@ def set_notes(svc, set_id, tabs: Sequence[str]) -> list:
         s = svc.imported_set(st.set_id)
     except (ConfigError, StoreError) as err:
         return [html.Span(f"Cannot open this set: {err}", className="error"), True, no_update, *[""] * len(tabs)]
-    turbine = (f"turbine {s.turbine} is one tlac models, but the replay on imported runs is not in the dashboard "
-               "(use the CLI)" if s.known_turbine else
-               f"turbine {s.turbine or 'not given at import'} is not one tlac models, so no replay")
+    if s.known_turbine:
+        turbine = f"turbine {s.turbine} is one tlac models, but the replay of imported runs is not in the dashboard"
+    elif s.turbine:
+        turbine = f"turbine {s.turbine} is not one tlac models, so no replay"
+    else:
+        turbine = "no turbine was given at import, so no replay"
     note = (f"{s.title} ({len(s.keys)} run{'s' if len(s.keys) > 1 else ''}): read-only, shown in the Imported tab. "
             f"Run is off; the preview strip replays the simulated set ({turbine}).")
     notes = [f"Not for {s.title}: {NOT_APPLICABLE[t]}. This tab shows the simulated set." if t in NOT_APPLICABLE

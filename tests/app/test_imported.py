@@ -98,7 +98,9 @@ def test_segment_statistics_and_exceedance_are_the_file_segment_maxima(world):
     table = pd.DataFrame(dict(zip(fig.data[0].header.values, fig.data[0].cells.values, strict=True)))
     assert len(table) == 6 and caption.startswith(T2) and fig.layout.title.text.startswith(T2)
     want = [max(c[f"RootMyc{i}"][k * 1000:(k + 1) * 1000].max() for i in (1, 2, 3)) / 1e3 for k in range(6)]
-    got = table["blade_root_moop_max [MN m]"].astype(float)
+    assert list(table)[4:] == ["tower FA max [MN m]", "tower FA min [MN m]", "flap (3 blades) max [MN m]",
+                               "flap (3 blades) min [MN m]", "energy [MWh]", "power mean [MW]"]
+    got = table["flap (3 blades) max [MN m]"].astype(float)
     np.testing.assert_allclose(got, want, rtol=5e-4)  # the table shows 4 significant digits
     fig, caption, _ = _fig(world, T2, "imported-exceedance")
     points = next(t for t in fig.data if t.name == "segment maxima" and t.xaxis in ("x2",))
