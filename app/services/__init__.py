@@ -4,7 +4,8 @@ Everything the app shows comes out of a tlac_core function called here; nothing 
 imports tlac_core (app.cli only for the command's error type and entry point; the figure
 builders take tlac_core result objects). :mod:`app.services.params` is the parameter set of the
 control panel; :mod:`app.services.data` the :class:`Services` over one store and case set, which
-memoises what is expensive (:mod:`app.services.memo`).
+memoises what is expensive (:mod:`app.services.memo`);
+:mod:`app.services.imported` the imported sets (other tools' runs), read-only.
 """
 
 from app.services.data import (
@@ -18,6 +19,7 @@ from app.services.data import (
     Preview,
     Services,
 )
+from app.services.imported import SIMULATED, ImportedSet
 from app.services.params import (
     PANEL_ORDER,
     ParamCheck,
@@ -42,4 +44,4 @@ __all__ = ["Services", "ParamField", "ParamCheck", "Preview", "ClosedLoop", "Exc
            "BaselineMissing", "ConfigError", "StoreError", "param_fields", "check_params", "default_values",
            "values_of", "params_digest", "params_key", "params_toml", "params_from_toml", "decode_upload",
            "EXCEEDANCE_PROBABILITIES", "PANEL_ORDER", "preset_names", "preset_values", "preset_name",
-           "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE"]
+           "THRESHOLD_MODES", "DEFAULT_THRESHOLD_MODE", "SIMULATED", "ImportedSet"]
