@@ -17,14 +17,16 @@ def initial_conditions(
     wind_speeds,
     strategy: str = "torque",
     power_setpoint: float = 1.0,
+    cache_dir=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """States (n, n_states) and generator torque [N m, low-speed shaft] (n,) at the steady
     operating point of each mean wind speed [m/s]: rotor speed, pitch and induction in
-    equilibrium, the tower and blades at their static deflection."""
+    equilibrium, the tower and blades at their static deflection. ``cache_dir``: where the
+    operating curve is cached (see :func:`~tlac_core.turbine.steady.operating_points`)."""
     u = np.asarray(wind_speeds, float)
     speeds, inverse = np.unique(u, return_inverse=True)
     schedule = schedule_for(controller, model.turbine.generator.efficiency, power_setpoint, strategy)
-    op = operating_points(model, schedule, speeds)
+    op = operating_points(model, schedule, speeds, cache_dir)
     omega, pitch, torque = op.rotor_speed[inverse], op.pitch[inverse], op.aero_torque[inverse]
     x = converged_state(model, u, omega, pitch)
     L, sc = StateLayout, model.sc

@@ -50,7 +50,8 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
     model = setup.model()
     field_ = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
                                  setup.turbine.rotor_diameter)
-    x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
+    x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy,
+                                cache_dir=cache)
     stages = setup.stages(model, cases, cache)
     return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress,
                     compiled=setup.compiled_stages)

@@ -11,11 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
+from tlac_core._numba_cache import sources_digest
 from tlac_core.paths import tables_dir, write_atomically
 from tlac_core.turbine.model import TurbineModel
 
@@ -211,15 +212,44 @@ def _bisect(f, lo: np.ndarray, hi: np.ndarray, iters: int = 40) -> np.ndarray:
 _CURVES: dict[tuple, OperatingPoints] = {}  # per-process memo: every batch asks for the same curves
 
 
-def operating_points(model: TurbineModel, schedule: Schedule, wind_speeds) -> OperatingPoints:
-    """Steady operating points (memoised per process) at ``wind_speeds``; see :func:`solve_operating_points`."""
+def operating_points(model: TurbineModel, schedule: Schedule, wind_speeds, cache_dir: Path | None = None
+                     ) -> OperatingPoints:
+    """Steady operating points at ``wind_speeds`` (see :func:`solve_operating_points`), memoised
+    per process and, with ``cache_dir``, on disk (every worker of a run asks for the same curve;
+    solving it costs some 12,000 derivative evaluations, about 2 CPU-s). The disk key holds the
+    sources of the physics (:func:`tlac_core._numba_cache.sources_digest` and this module), so a
+    change of the model's code never serves an old curve."""
     u = tuple(float(v) for v in np.atleast_1d(np.asarray(wind_speeds, float)))
     key = (model.turbine.digest, model.n_elements, model.rho, schedule, u)
     if key not in _CURVES:
         if len(_CURVES) > 64:
             _CURVES.clear()
-        _CURVES[key] = solve_operating_points(model, schedule, u)
+        _CURVES[key] = _cached_curve(model, schedule, u, cache_dir)
     return _CURVES[key]
+
+
+def _cached_curve(model: TurbineModel, schedule: Schedule, u: tuple[float, ...], cache_dir: Path | None
+                  ) -> OperatingPoints:
+    if cache_dir is None:
+        return solve_operating_points(model, schedule, u)
+    digest = hashlib.sha256(json.dumps([
+        model.turbine.digest, model.n_elements, model.rho, repr(schedule), u, sources_digest(),
+        hashlib.sha256(Path(__file__).read_bytes()).hexdigest(),
+    ]).encode()).hexdigest()[:24]
+    path = tables_dir(Path(cache_dir)) / f"operating-{digest}.npz"
+    names = [f.name for f in fields(OperatingPoints)]
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                arrays = {k: np.asarray(z[k], dtype=float) for k in names}
+            if all(a.shape == (len(u),) for a in arrays.values()):
+                return OperatingPoints(**arrays)
+        except (OSError, ValueError, KeyError):
+            pass
+        path.unlink(missing_ok=True)  # unreadable or inconsistent cache: solve again
+    op = solve_operating_points(model, schedule, u)
+    write_atomically(path, lambda fh: np.savez(fh, **{k: getattr(op, k) for k in names}))
+    return op
 
 
 def solve_operating_points(model: TurbineModel, schedule: Schedule, wind_speeds) -> OperatingPoints:

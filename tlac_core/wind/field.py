@@ -131,9 +131,7 @@ class WindField:
         shape = (3, self.box.nx, self.box.ny, self.box.nz)
         if tuple(unit.shape) != shape:
             raise ConfigError("boxes", f"array of shape {tuple(unit.shape)}", f"unit boxes of shape {shape}")
-        for c in range(3):
-            self._nodes[b, :-1, :, :, c] = unit[c]
-        self._nodes[b, -1] = self._nodes[b, 0]
+        _interleave(unit, self._nodes[b])
 
     def _precompute(self) -> None:
         self._cos = np.cos(self.direction)
@@ -230,6 +228,21 @@ class WindField:
         _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
                        self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.deterministic, out)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+
+
+@numba.njit(cache=True, nogil=True)
+def _interleave(unit, nodes):
+    """Copy a unit box (3, nx, ny, nz) into the node-major layout ``nodes`` (nx + 1, ny, nz, 3),
+    plane nx a copy of plane 0: one sequential pass (numpy's three strided copies took ~0.2 s a
+    box, more than a worker's set-up otherwise costs)."""
+    nx, ny, nz = unit.shape[1], unit.shape[2], unit.shape[3]
+    for i in range(nx + 1):
+        src = i if i < nx else 0
+        for j in range(ny):
+            for k in range(nz):
+                nodes[i, j, k, 0] = unit[0, src, j, k]
+                nodes[i, j, k, 1] = unit[1, src, j, k]
+                nodes[i, j, k, 2] = unit[2, src, j, k]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from tlac_core.analysis.runs import CASE_COLUMNS, RunData
+from tlac_core.paths import write_atomically
 
 __all__ = ["snapshot_path", "load_snapshot", "save_snapshot", "FORMAT"]
 
@@ -86,18 +87,11 @@ def save_snapshot(root: str | os.PathLike, keys: Sequence[str], data: RunData) -
     head = {"format": FORMAT, "keys": list(keys), "channels": names, "time": data.time.tolist(),
             "units": {k: list(v) for k, v in data.units.items()}, "sha256": _sha256(stack)}
     base = snapshot_path(root, keys)
-    tmp = base.parent / f".{base.name}.{os.getpid()}.tmp"
-    try:
-        base.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp.with_suffix(".npy"), "wb") as f:
-            np.save(f, stack, allow_pickle=False)
-        tmp.with_suffix(".json").write_text(json.dumps(head))
-        os.replace(tmp.with_suffix(".npy"), base.with_suffix(".npy"))  # the array first: the header
-        os.replace(tmp.with_suffix(".json"), base.with_suffix(".json"))  # names its checksum
+    try:  # the array first: the header names its checksum
+        write_atomically(base.with_suffix(".npy"), lambda fh: np.save(fh, stack, allow_pickle=False))
+        write_atomically(base.with_suffix(".json"), lambda fh: fh.write(json.dumps(head).encode()))
     except OSError as exc:
         log.warning("snapshot %s not written (%s)", base.name, exc)
-        for p in (tmp.with_suffix(".npy"), tmp.with_suffix(".json")):
-            p.unlink(missing_ok=True)
         return None
     _prune(base.parent)
     return base

@@ -86,3 +86,37 @@ def test_equivalent_radius_is_a_load_centroid(curve, model):
     assert np.all(np.abs(curve.r_eq[near_rated] / span - 2 / 3) < 0.05)
     high = curve.wind_speed >= 13.0
     assert np.all(np.diff(curve.r_eq[high]) < 0) and np.all(curve.r_eq > 0.25 * span)
+
+
+def test_the_operating_curve_read_from_its_disk_cache_is_the_solved_one(model, schedule, tmp_path):
+    """A fresh process (the per-process memo cleared) reads the curve the first one solved and
+    wrote, bit for bit; another schedule is solved, not served from the file; an unreadable
+    file is solved again and replaced."""
+    from tlac_core.turbine import steady
+
+    speeds = [7.0, 11.0, 15.0]
+    solved = steady.solve_operating_points(model, schedule, speeds)
+    steady._CURVES.clear()
+    first = operating_points(model, schedule, speeds, tmp_path)
+    files = list((tmp_path / "tables").glob("operating-*.npz"))
+    assert len(files) == 1
+    steady._CURVES.clear()
+    calls = []
+    original = steady.solve_operating_points
+    try:
+        steady.solve_operating_points = lambda *a: calls.append(a) or original(*a)
+        again = operating_points(model, schedule, speeds, tmp_path)
+        assert not calls  # from the file
+        other = dataclasses.replace(schedule, rated_power=0.8 * schedule.rated_power)
+        derated = operating_points(model, other, speeds, tmp_path)
+        assert len(calls) == 1 and derated.power_electrical.max() < 0.81 * schedule.rated_power
+        steady._CURVES.clear()
+        files[0].write_bytes(b"not an npz")
+        operating_points(model, schedule, speeds, tmp_path)
+        assert len(calls) == 2
+    finally:
+        steady.solve_operating_points = original
+        steady._CURVES.clear()
+    for f in dataclasses.fields(solved):
+        assert np.array_equal(getattr(first, f.name), getattr(solved, f.name))
+        assert np.array_equal(getattr(again, f.name), getattr(solved, f.name))

@@ -195,3 +195,14 @@ def test_for_cases_scales_by_iec_sigma_and_gives_each_case_its_box(tmp_path, mon
                             SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
     with pytest.raises(ConfigError, match="ny"):
         WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=178.3)
+
+
+def test_the_node_major_copy_of_a_box_is_numpys_transpose_with_the_wrap_plane():
+    from tlac_core.wind.field import _interleave
+
+    unit = np.random.default_rng(5).standard_normal((3, 7, 4, 5)).astype(np.float32)
+    nodes = np.zeros((8, 4, 5, 3), np.float32)
+    _interleave(unit, nodes)
+    expected = np.moveaxis(unit, 0, -1)
+    assert np.array_equal(nodes[:-1], expected)
+    assert np.array_equal(nodes[-1], expected[0])  # plane nx is plane 0 (periodic along x)
