@@ -114,7 +114,7 @@ def estimator_tables(model, schedule, cache_dir=None) -> EstimatorTables:
     from tlac_core.turbine.steady import coefficient_tables, operating_points
 
     tables = coefficient_tables(model, cache_dir=cache_dir)
-    op = operating_points(model, schedule, np.arange(4.0, 25.01, 1.0))
+    op = operating_points(model, schedule, np.arange(4.0, 25.01, 1.0), cache_dir)
     t = model.turbine
     return EstimatorTables(
         thrust=inverse_table(tables, tables.ct / model.cos_cone),
