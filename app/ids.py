@@ -9,7 +9,7 @@ from __future__ import annotations
 from enum import StrEnum
 
 __all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "PRESET", "preset", "param", "param_error", "export", "graph",
-           "caption", "card", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
+           "caption", "card", "case_jump", "CASE_JUMP", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
 
 
 class Ids(StrEnum):
@@ -59,11 +59,20 @@ class Ids(StrEnum):
     HIST_B = "history-b"
     HIST_LOAD = "history-load"
     HIST_MESSAGE = "history-message"
+    # case picker (app.views.case_picker)
+    RANK_BY = "rank-cases-by"  #: what the case ranking orders by
+    CASE_RANKING = "case-ranking"  #: the ranked table of the set's cases
+    CASE_AUTO = "case-auto"  #: {"cl": case, "est": case} the pickers were last set to by default
+    # help and accessibility (app.views.help)
+    HELP_BUTTON = "help-button"
+    SKIP_TO_RUN = "skip-to-run"
+    INVALID_SUMMARY = "invalid-summary"  #: "N invalid values" next to Run
 
 
 PARAM = "param"
 PRESET = "preset"
 PARAM_ERROR = "param-error"
+CASE_JUMP = "case-jump"
 EXPORT = "export"
 EXPORT_FORMATS = ("png", "svg", "html", "csv")
 
@@ -98,6 +107,11 @@ def param_error(name: str) -> dict:
 def export(figure: str, fmt: str) -> dict:
     """The export button of ``figure`` in ``fmt`` (one of EXPORT_FORMATS)."""
     return {"type": EXPORT, "figure": figure, "fmt": fmt}
+
+
+def case_jump(case: int) -> dict:
+    """The button of the case ranking that shows ``case`` in the case views."""
+    return {"type": CASE_JUMP, "case": int(case)}
 
 
 def graph(figure: str) -> str:

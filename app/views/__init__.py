@@ -88,6 +88,7 @@ def start_warm_up(svc) -> threading.Thread:
 
 def register_all(app, ctx: AppContext) -> None:
     from app.views import (
+        case_picker,
         closed_loop,
         energy,
         estimation,
@@ -102,6 +103,6 @@ def register_all(app, ctx: AppContext) -> None:
     )
 
     CONTEXTS[ctx.uid] = ctx
-    for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
-                   exports):
+    for module in (panel, preview, run, result, estimation, separation, closed_loop, case_picker, exceedance, energy,
+                   history, exports):
         module.register(app, ctx)

@@ -8,6 +8,7 @@ from dash import Input, html
 
 from app.figures import closed_loop_timeseries, replay_timeseries
 from app.ids import VIEWS, Ids
+from app.views import case_picker as ranking
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 from app.views.estimation import case_picker
 
@@ -19,6 +20,7 @@ VIEW = "closed-loop"
 def layout(svc) -> html.Div:
     return html.Div(className="view", children=[
         html.Div(className="view-controls", children=[html.Label("case"), case_picker(svc, Ids.CL_CASE)]),
+        ranking.layout(),
         figure_card("closed-loop-timeseries", "Baseline vs TLAC"),
         figure_card("replay-timeseries", "Replay of the detector on this case (open loop)"),
     ])

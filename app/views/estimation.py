@@ -15,8 +15,11 @@ VIEW = "estimation"
 
 
 def case_picker(svc, pid: str) -> dcc.Dropdown:
+    """A case dropdown starting on the default case (app.views.case_picker: where TLAC derates)."""
+    from app.views.case_picker import initial_case
+
     return dcc.Dropdown(id=pid, options=[{"label": lab, "value": i} for i, lab in enumerate(svc.case_labels())],
-                        value=0, clearable=False, className="case-picker")
+                        value=initial_case(svc), clearable=False, className="case-picker")
 
 
 def layout(svc) -> html.Div:
