@@ -8,7 +8,7 @@ from dash import dcc, html
 
 from app.ids import Ids
 from app.services import check_params, default_values, params_digest
-from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation
+from app.views import closed_loop, energy, estimation, exceedance, help, history, panel, preview, run, separation
 
 __all__ = ["shell", "TABS"]
 
@@ -20,6 +20,7 @@ TABS = {
     "exceedance": ("Exceedance", exceedance.layout),
     "energy": ("Energy", energy.layout),
     "history": ("History", history.layout),
+    help.TAB: ("Help", help.layout),
 }
 
 
@@ -42,8 +43,16 @@ def _header(svc) -> html.Header:
     return html.Header(className="header", children=[
         html.H1(["tlac", html.Span(" · turbulence-based load alleviation control, DTU 10 MW", className="subtitle")]),
         html.Div(className="header-meta", children=[
-            html.Span(svc.case_set_description()), html.Span(f"store {svc.store_root}{ro}", className="store-path")]),
+            html.Span(svc.case_set_description()), html.Span(f"store {svc.store_root}{ro}", className="store-path"),
+            help.button()]),
     ])
+
+
+def _skip_links() -> html.Nav:
+    """The first stops of the Tab key: straight to Run, or to the parameters."""
+    return html.Nav(className="skip-links", **{"aria-label": "skip links"}, children=[
+        html.A("Skip to Run", href=f"#{Ids.RUN}", id=Ids.SKIP_TO_RUN, className="skip-link"),
+        html.A("Skip to the parameters", href=f"#{Ids.PANEL}", className="skip-link")])
 
 
 def shell(actx) -> html.Div:
@@ -55,6 +64,7 @@ def shell(actx) -> html.Div:
                 selected_className="tab-selected")
         for value, (label, build) in TABS.items()])
     return html.Div(className="app", children=[
+        _skip_links(),
         *_stores(actx, ready, missing, total),
         _header(svc),
         html.Div(className="body", children=[

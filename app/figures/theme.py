@@ -4,13 +4,20 @@ Colours come from the Okabe-Ito palette (distinguishable with the common colour-
 deficiencies and in greyscale print): baseline vs TLAC, NTM vs ETM, actual vs estimated, and the
 three estimated channels. The template is white, with light grid lines, a sans-serif font and
 the legend above the plot, so figures read the same on screen, in exported PNG/SVG and on paper.
+
+Dark scheme (a browser that prefers dark): :func:`for_scheme` recolours a built figure with
+:data:`DARK_COLORS`, the dark counterpart of every light-theme colour of :data:`COLORS` (the
+backgrounds, text, axes, grid, table fills, guides); the data colours keep their meaning and
+value. Only colour properties are touched (keys ending in ``color``, ``colorway``), never text.
+Exported files (PNG/SVG/HTML built on the server) stay light: they go into reports.
 """
 
 from __future__ import annotations
 
 import plotly.graph_objects as go
 
-__all__ = ["COLORS", "CHANNEL_COLORS", "DASH", "TEMPLATE", "FONT_FAMILY", "apply"]
+__all__ = ["COLORS", "CHANNEL_COLORS", "DASH", "TEMPLATE", "TEMPLATE_DARK", "DARK_COLORS", "FONT_FAMILY", "SCHEMES",
+           "apply", "for_scheme"]
 
 FONT_FAMILY = "Inter, 'Helvetica Neue', Helvetica, Arial, sans-serif"
 
@@ -112,7 +119,8 @@ TEMPLATE = go.layout.Template(
                     align="left",
                     line=dict(color=COLORS["grid"]),
                 ),
-                cells=dict(align="left", font=dict(size=11), line=dict(color=COLORS["grid"]), height=24),
+                cells=dict(align="left", font=dict(size=11), line=dict(color=COLORS["grid"]), height=24,
+                           fill=dict(color="white")),
             )
         ],
     ),
@@ -142,3 +150,62 @@ def apply(
     )
     fig.update_layout(**layout)
     return fig
+
+
+SCHEMES = ("light", "dark")
+
+#: light-theme colour -> its dark-scheme counterpart (backgrounds dark, ink light)
+DARK_COLORS = {
+    "white": "#1e2126",
+    "#ffffff": "#1e2126",
+    "#fff": "#1e2126",
+    COLORS["text"]: "#e6e6e6",  # also actual and threshold
+    COLORS["selected"]: "#f2f2f2",
+    "black": "#f2f2f2",
+    COLORS["axis"]: "#b4b8be",
+    COLORS["grid"]: "#343840",
+    COLORS["table_header"]: "#2a2e34",
+    COLORS["table_highlight"]: "#4a3520",
+    COLORS["neutral"]: "#b0b0b0",
+    COLORS["reference"]: "#9aa0a6",
+    COLORS["transient"]: "rgba(200, 200, 200, 0.12)",
+    "rgba(255, 255, 255, 0.85)": "rgba(30, 33, 38, 0.85)",
+}
+
+
+def _norm(colour: str) -> str:
+    return colour.replace(" ", "").lower()
+
+
+_DARK = {_norm(k): v for k, v in DARK_COLORS.items()}
+
+
+def _is_colour_key(key: str) -> bool:
+    return key.endswith("color") or key == "colorway"
+
+
+def _recolour(obj, colour: bool = False):
+    """``obj`` (a figure's JSON) with the light colours under colour keys swapped (a new structure:
+    the input, possibly memoised, is left alone; numeric arrays are passed through)."""
+    if isinstance(obj, str):
+        return _DARK.get(_norm(obj), obj) if colour else obj
+    if isinstance(obj, dict):
+        return {k: _recolour(v, colour or _is_colour_key(k)) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        if not colour and not any(isinstance(v, dict | list | tuple) for v in obj[:1]):
+            return obj  # data arrays and text lists: nothing to recolour
+        return [_recolour(v, colour) for v in obj]
+    return obj
+
+
+def for_scheme(fig, scheme: str = "light"):
+    """``fig`` (a go.Figure or its dict) as drawn in ``scheme``: itself for light, a recoloured
+    figure dict for dark."""
+    if scheme != "dark":
+        return fig
+    data = fig.to_dict() if isinstance(fig, go.Figure) else fig
+    return _recolour(data)
+
+
+#: the template as the dark scheme draws it
+TEMPLATE_DARK = go.layout.Template(_recolour(TEMPLATE.to_plotly_json()))

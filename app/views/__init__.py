@@ -94,6 +94,7 @@ def register_all(app, ctx: AppContext) -> None:
         estimation,
         exceedance,
         exports,
+        help,
         history,
         panel,
         preview,
@@ -104,5 +105,5 @@ def register_all(app, ctx: AppContext) -> None:
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, case_picker, exceedance, energy,
-                   history, exports):
+                   history, help, exports):
         module.register(app, ctx)

@@ -63,7 +63,7 @@ def _pct(x, signed: bool = False) -> str:
 
 
 _HEAD = ("rank", "case", "derated (replay)", "derated (closed loop)",
-         *(f"{v} max" for v in LOADS.values()), "energy loss", "")
+         *(f"Δ {v} max" for v in LOADS.values()), "energy loss", "")
 
 
 def _table(ranked, current: int | None, basis: str) -> html.Table:

@@ -20,6 +20,7 @@ from dash.exceptions import PreventUpdate
 
 from app import ids
 from app.figures.common import FigureData, empty_figure, export_name, graph_config
+from app.figures.theme import for_scheme
 from app.services import (
     DEFAULT_THRESHOLD_MODE,
     EXCEEDANCE_PROBABILITIES,
@@ -32,6 +33,7 @@ from app.services import (
     params_digest,
 )
 from app.services.memo import Memo
+from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
            "modebar_config", "memoised", "set_name", "FORMAT_TITLES", "BASELINE_ONLY"]
@@ -40,6 +42,7 @@ log = logging.getLogger("tlac.app")
 
 #: shown until a figure's callback answers (a plain dict: building 14 go.Figure per page load costs ~0.4 s)
 PLACEHOLDER = {"data": [], "layout": {"xaxis": {"visible": False}, "yaxis": {"visible": False}, "height": 300,
+                                      "paper_bgcolor": "rgba(0,0,0,0)", "plot_bgcolor": "rgba(0,0,0,0)",
                                       "annotations": [{"text": "computing…", "showarrow": False, "xref": "paper",
                                                        "yref": "paper", "x": 0.5, "y": 0.5}]}}
 
@@ -158,9 +161,10 @@ def guarded(build: Callable[[], FigureData]) -> FigureData:
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
     """Callback values (figure, caption, config per name) of a view."""
     out: list = []
+    scheme = request_scheme()  # the browser's light or dark (the exports stay light)
     for n in names:
         fd = guarded(thunks[n])
-        out += [fd.figure, fd.caption, modebar_config(n, digest)]
+        out += [for_scheme(fd.figure, scheme), fd.caption, modebar_config(n, digest)]
     return out
 
 

@@ -90,7 +90,8 @@ def _row(f, value) -> html.Div:
     unit = html.Span(f" [{f.unit}]", className="unit") if f.unit else None
     rng = f" Range {f.range_text}." if f.kind == "float" else ""
     return html.Div(className=f"param param-{f.kind}", id=f"row-{f.name}", children=[
-        html.Label([html.Span(LABELS.get(f.name, f.name), className="param-name"), unit], className="param-label"),
+        html.Label([html.Span(LABELS.get(f.name, f.name), className="param-name"), unit], className="param-label",
+                   id=f"label-{f.name}"),  # assets/a11y.js names the row's controls by it
         _control(f, value),
         html.Div(f"{f.help[:1].upper()}{f.help[1:]}.{rng}", className="param-help"),
         html.Div(id=ids.param_error(f.name), className="param-error", role="alert"),
@@ -180,8 +181,9 @@ def validate_panel(values: Sequence, id_list: Sequence[Mapping], cutoff_mode: st
     messages = [check.errors.get(i["name"], "") for i in id_list]
     if not check.ok:
         n = len(check.errors)
-        return [messages, f"{n} invalid value{'s' if n > 1 else ''}: the preview, the views and Run keep the last "
-                          "valid parameter set."]
+        names = ", ".join(LABELS.get(k, k) for k in check.errors)
+        return [messages, f"{n} invalid value{'s' if n > 1 else ''} ({names}): the preview, the views and Run keep "
+                          "the last valid parameter set."]
     return [messages, ""]
 
 
@@ -271,9 +273,11 @@ def register(app, actx) -> None:
     all_ids = State({"type": ids.PARAM, "name": ALL}, "id")
 
     @app.callback(Output({"type": ids.PARAM_ERROR, "name": ALL}, "children"), Output(Ids.PANEL_MESSAGE, "children"),
+                  Output(Ids.INVALID_SUMMARY, "children"),
                   all_values, Input(Ids.CUTOFF_MODE, "value"), all_ids, prevent_initial_call=True)
     def _validate(values, cutoff_mode, id_list):
-        return validate_panel(values, id_list, cutoff_mode)
+        messages, note = validate_panel(values, id_list, cutoff_mode)
+        return [messages, note, note]  # the summary is repeated next to Run, where it is seen
 
     @app.callback(Output({"type": ids.PARAM, "name": ALL}, "value"), Output(Ids.CUTOFF_MODE, "value"),
                   Output(Ids.UPLOAD_MESSAGE, "children"), Output(Ids.THRESHOLD_MODE, "value"),

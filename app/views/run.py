@@ -37,6 +37,7 @@ def layout() -> html.Div:
             html.Div(className="progress-wrap", children=[
                 html.Progress(id=Ids.PROGRESS, value="0", max="1", **{"aria-label": "job progress"}),
                 html.Span(id=Ids.PROGRESS_LABEL, className="progress-label")]),
+            html.Div(id=Ids.INVALID_SUMMARY, className="invalid-summary", role="alert"),  # panel.validate_panel
         ]),
         result.layout(),
         html.Div(id=Ids.CLOSED_LOOP_STATUS, className="closed-loop-status"),
