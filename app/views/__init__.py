@@ -88,11 +88,13 @@ def start_warm_up(svc) -> threading.Thread:
 
 def register_all(app, ctx: AppContext) -> None:
     from app.views import (
+        case_picker,
         closed_loop,
         energy,
         estimation,
         exceedance,
         exports,
+        help,
         history,
         imported,
         panel,
@@ -103,6 +105,6 @@ def register_all(app, ctx: AppContext) -> None:
     )
 
     CONTEXTS[ctx.uid] = ctx
-    for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
-                   exports, imported):
+    for module in (panel, preview, run, result, estimation, separation, closed_loop, case_picker, exceedance, energy,
+                   history, help, exports, imported):
         module.register(app, ctx)
