@@ -59,6 +59,11 @@ class Ids(StrEnum):
     HIST_B = "history-b"
     HIST_LOAD = "history-load"
     HIST_MESSAGE = "history-message"
+    CMP_A = "compare-a"  #: the Compare tab's set A (a setup digest)
+    CMP_B = "compare-b"
+    CMP_CASE = "compare-case"
+    CMP_CHANNEL = "compare-channel"
+    CMP_MESSAGE = "compare-message"
 
 
 PARAM = "param"
@@ -75,6 +80,7 @@ VIEWS = {
     "exceedance": ("exceedance", "load-change"),
     "energy": ("energy",),
     "history": ("tradeoff", "compare-runs"),
+    "compare": ("compare-exceedance", "compare-energy", "compare-dels", "compare-timeseries"),
 }
 #: every figure of the page, including the replay preview above the tabs
 FIGURES = ("replay-summary",) + tuple(f for figs in VIEWS.values() for f in figs)

@@ -8,7 +8,7 @@ from dash import dcc, html
 
 from app.ids import Ids
 from app.services import check_params, default_values, params_digest
-from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation
+from app.views import closed_loop, compare, energy, estimation, exceedance, history, panel, preview, run, separation
 
 __all__ = ["shell", "TABS"]
 
@@ -20,6 +20,7 @@ TABS = {
     "exceedance": ("Exceedance", exceedance.layout),
     "energy": ("Energy", energy.layout),
     "history": ("History", history.layout),
+    "compare": ("Compare", compare.layout),
 }
 
 

@@ -4,6 +4,7 @@ parameter sets side by side."""
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -19,7 +20,8 @@ __all__ = ["tradeoff_figure", "compare_runs", "PARAMETER_COLUMNS", "AXIS_TITLES"
 
 #: Columns of a trade-off table that are TLAC parameters (TOML keys), in declaration order.
 PARAMETER_COLUMNS = tuple(s.key for s in field_specs(TlacParams).values()) + ("cutoff_hz",)
-_PARAMETER_UNITS = {s.key: s.unit for s in field_specs(TlacParams).values() if s.unit not in ("", "-")}
+_PARAMETER_UNITS = {s.key: (s.unit if s.unit not in ("", "-") else "-") for s in field_specs(TlacParams).values()
+                    if s.kind is float} | {"cutoff_hz": "Hz"}
 AXIS_TITLES = {
     "energy_loss_aep_pct": "AEP-weighted energy loss (NTM) [%]",
     "energy_loss_ntm_pct": "NTM energy loss [%]",
@@ -42,20 +44,49 @@ def _hover(row: pd.Series, params: Sequence[str]) -> str:
     return "<br>".join(parts)
 
 
+def _axis_format(col: str) -> dict:
+    """Tick format of a trade-off axis: percentages as plain decimals with a % suffix (SI
+    prefixes would write 0.0009 % as "900µ"), fractions as percent."""
+    if col.endswith("_pct"):
+        return dict(tickformat=".3~g", ticksuffix=" %", exponentformat="none")
+    if col.startswith("derated_"):
+        return dict(tickformat=".3~%")
+    return dict(tickformat=".3~g", exponentformat="none")
+
+
+def _padded_range(values) -> list[float] | None:
+    """An axis range holding every value and 0 with a margin (markers at 0 are not cut in half)."""
+    v = np.asarray(pd.to_numeric(pd.Series(values), errors="coerce"), float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return None
+    lo, hi = min(0.0, float(v.min())), max(0.0, float(v.max()))
+    pad = 0.08 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.1
+    return [lo - pad, hi + pad]
+
+
 def tradeoff_figure(
     table: pd.DataFrame,
     cost: str = "energy_loss_aep_pct",
     benefit: str = "tower_fa_reduction_pct",
     selected: Sequence[str] = (),
+    labels: Sequence[str] | None = None,
 ) -> FigureData:
-    """One marker per parameter set (``cost`` on x, ``benefit`` on y), the Pareto front (the
-    ``pareto`` rows sorted by cost) as a line, the parameters in the hover, and the sets whose
-    ``setup`` is in ``selected`` ringed.
+    """One marker per parameter set (``cost`` on x, ``benefit`` on y), each written with its
+    ``labels`` entry (what differs among the sets, e.g. "q 0.95 / p_lim 0.6"; default: the
+    setup digest), the Pareto front (the ``pareto`` rows sorted by cost) as a line, the
+    parameters in the hover, and the sets whose ``setup`` is in ``selected`` ringed. Both axes
+    hold 0 with a margin; percentages are ticked as such.
 
-    Data: the trade-off table as given plus a boolean ``selected``."""
+    Data: the trade-off table as given plus a boolean ``selected`` and the ``label``."""
     for col in (cost, benefit):
         if col not in table.columns:
             raise ConfigError("column", col, "one of " + ", ".join(map(str, table.columns)))
+    if labels is None:
+        labels = [f"setup {s}" for s in table["setup"]] if "setup" in table else [""] * len(table)
+    labels = list(labels)
+    if len(labels) != len(table):
+        raise ConfigError("labels", len(labels), f"one label per row of the table ({len(table)})")
     params = [c for c in PARAMETER_COLUMNS if c in table.columns]
     fig = go.Figure()
     hover = [_hover(r, params) for _, r in table.iterrows()]
@@ -63,12 +94,15 @@ def tradeoff_figure(
         go.Scatter(
             x=table[cost],
             y=table[benefit],
-            mode="markers",
+            mode="markers+text",
             name="parameter set",
             marker=dict(color=COLORS["neutral"], size=9, opacity=0.8, line=dict(color="white", width=0.8)),
-            text=hover,
+            text=labels,
+            textposition="top center",
+            textfont=dict(size=10, color=COLORS["text"]),
+            hovertext=hover,
             customdata=table["setup"] if "setup" in table else None,
-            hovertemplate=f"%{{text}}<br>{cost} = %{{x:.3g}}<br>{benefit} = %{{y:.3g}}<extra></extra>",
+            hovertemplate=f"%{{hovertext}}<br>{cost} = %{{x:.3g}}<br>{benefit} = %{{y:.3g}}<extra></extra>",
         )
     )
     if "pareto" in table.columns:
@@ -93,47 +127,113 @@ def tradeoff_figure(
             go.Scatter(
                 x=chosen[cost],
                 y=chosen[benefit],
-                mode="markers+text",
+                mode="markers",
                 name="selected",
-                text=[str(s)[:8] for s in chosen["setup"]],
-                textposition="top center",
+                text=[labels[table.index.get_loc(i)] for i in chosen.index],
                 marker=dict(size=18, color="rgba(0,0,0,0)", line=dict(color=COLORS["selected"], width=2.5)),
-                hovertemplate="selected %{text}<extra></extra>",
+                hovertemplate="selected: %{text}<extra></extra>",
             )
         )
-    fig.update_xaxes(title_text=_title(cost), rangemode="tozero")
-    fig.update_yaxes(title_text=_title(benefit))
+    fig.update_xaxes(title_text=_title(cost), range=_padded_range(table[cost]), zeroline=True,
+                     zerolinecolor=COLORS["grid"], **_axis_format(cost))
+    fig.update_yaxes(title_text=_title(benefit), range=_padded_range(table[benefit]), zeroline=True,
+                     zerolinecolor=COLORS["grid"], **_axis_format(benefit))
     apply(fig, f"Trade-off over {len(table)} parameter sets", height=460)
     caption = (
-        f"Each marker is one TLAC parameter set: {_title(benefit).split(' [')[0]} against "
-        f"{_title(cost).split(' [')[0]}. Up and to the left is better; the line joins the sets no other set "
-        "beats on both (the Pareto front), and ringed markers are the selected runs."
+        f"Each marker is one TLAC parameter set, written with what differs among the sets: "
+        f"{_title(benefit).split(' [')[0]} against {_title(cost).split(' [')[0]}. Up and to the left is better; "
+        "the line joins the sets no other set beats on both (the Pareto front), and ringed markers are the "
+        "selected runs."
     )
     data = table.copy()
     data["selected"] = data["setup"].isin(list(selected)) if "setup" in data else False
+    data["label"] = labels
     return FigureData(fig, data, caption)
 
 
 def _parameter_title(key: str) -> str:
     unit = _PARAMETER_UNITS.get(key)
-    return f"{key} [{unit}]" if unit and not key.endswith(f"_{unit.lower()}") else key
+    if key == "cutoff_hz":
+        return "filter cut-off used [Hz]"
+    return f"{key} [{unit}]" if unit else key
 
 
-def _cell(v) -> str:
+_LOADS = {"tower_fa": "tower-bottom fore-aft", "blade_flap": "blade-root flap", "shaft": "shaft"}
+_DLCS = {"ntm": "NTM", "etm": "ETM", "aep": "AEP-weighted (NTM)"}
+_LOAD_FIELD = re.compile(r"^(tower_fa|blade_flap|shaft)_p([0-9.]+)_(pct|ci_low|ci_high|of_ceiling)$")
+#: columns of a History table the side-by-side table leaves out: the digest names the columns,
+#: the tower reduction repeats tower_fa_p0.01_pct with the opposite sign, ``label`` and
+#: ``selected`` belong to the trade-off figure
+_NOT_SHOWN = frozenset({"setup", "tower_fa_reduction_pct", "label", "selected"})
+
+
+def _figure_row(col: str) -> tuple[str, str, float]:
+    """(row title with its unit, kind, display factor) of a figure column: kind "change" (TLAC
+    minus baseline, signed: negative is a lower load), "loss" (baseline minus TLAC: positive is
+    energy lost), "value" or "text"."""
+    m = _LOAD_FIELD.match(col)
+    if m:
+        load, p, what = _LOADS[m.group(1)], m.group(2), m.group(3)
+        head = f"{load} extreme change at p = {p}"
+        return {"pct": (f"{head} [%]", "change", 1.0), "ci_low": (f"{head}, 90 % interval low [%]", "change", 1.0),
+                "ci_high": (f"{head}, 90 % interval high [%]", "change", 1.0),
+                "of_ceiling": (f"{head}, share of the ceiling's [-]", "value", 1.0)}[what]
+    m = re.match(r"^del_(\w+)_pct$", col)
+    if m:
+        return f"{_LOADS.get(m.group(1), m.group(1))} DEL change [%]", "change", 1.0
+    m = re.match(r"^energy_loss_(\w+)_pct$", col)
+    if m:
+        return f"energy loss {_DLCS.get(m.group(1), m.group(1))} [%]", "loss", 1.0
+    m = re.match(r"^derated_(\w+)$", col)
+    if m:
+        return f"derated time {_DLCS.get(m.group(1), m.group(1))} [%]", "value", 100.0
+    if col == "pareto":
+        return "on the Pareto front", "text", 1.0
+    if col in ("note", "thresholds"):
+        return col, "text", 1.0
+    return _title(col), "value", 1.0
+
+
+def _number(v) -> float | None:
+    if v is None or isinstance(v, (bool, np.bool_, str)):
+        return None
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _sig3(x: float, signed: bool = False) -> str:
+    """3 significant digits without exponent for the magnitudes of the table (``+`` on signed rows)."""
+    text = f"{x:,.0f}" if abs(x) >= 1000 else f"{x:.3g}"
+    if "e" in text:  # below 1e-4: still 3 significant digits, in plain decimals
+        text = np.format_float_positional(x, precision=3, unique=False, fractional=False, trim="-")
+    return f"+{text}" if signed and x > 0 else text
+
+
+def _cell(v, kind: str = "parameter", factor: float = 1.0) -> str:
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "–"
     if isinstance(v, (bool, np.bool_)):
         return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+    x = _number(v)
+    if x is None:
+        return str(v)
+    if kind == "parameter":
+        return f"{x:g}"
+    return _sig3(factor * x, signed=kind == "change")
 
 
-def compare_runs(table: pd.DataFrame, keys: tuple[str, str]) -> FigureData:
+def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[str] | None = None) -> FigureData:
     """Two parameter sets of ``table`` (rows picked by their ``setup``) side by side: parameters
-    first, then their figures; rows where they differ are highlighted.
+    first (as set), then their figures at 3 significant digits, each row titled with its unit,
+    and B minus A; rows where they differ are highlighted. Load and DEL changes are TLAC minus
+    baseline (signed; negative: TLAC lowers the load), energy losses baseline minus TLAC
+    (positive: energy lost). ``labels``: what differs between A and B (for the column heads).
 
-    Data: ``field``, ``kind`` (parameter or figure), one column per setup, ``differs``."""
+    Data: ``field``, ``title``, ``kind`` (parameter or figure), one column per setup (the values
+    as stored), ``differs``."""
     if "setup" not in table.columns:
         raise ConfigError("table", list(table.columns), "a trade-off table with a 'setup' column")
     if len(keys) != 2:
@@ -144,14 +244,23 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str]) -> FigureData:
         if hit.empty:
             raise ConfigError("keys", k, "setups in the table: " + ", ".join(map(str, table["setup"])))
         picked.append(hit.iloc[0])
-    params = [c for c in PARAMETER_COLUMNS if c in table.columns]
-    figures = [c for c in table.columns if c not in params and c != "setup"]
+    params = [c for c in PARAMETER_COLUMNS if c in table.columns] + (["thresholds"] if "thresholds" in table else [])
+    figures = [c for c in table.columns if c not in params and c not in _NOT_SHOWN]
     fields = params + figures
     a, b = (p.reindex(fields) for p in picked)
-    differs = [_cell(a[f]) != _cell(b[f]) for f in fields]
+    rows = {f: (_parameter_title(f), "parameter", 1.0) for f in params} | {f: _figure_row(f) for f in figures}
+    cells_a = [_cell(a[f], rows[f][1], rows[f][2]) for f in fields]
+    cells_b = [_cell(b[f], rows[f][1], rows[f][2]) for f in fields]
+    differs = [x != y for x, y in zip(cells_a, cells_b, strict=True)]
+    deltas = []
+    for f in fields:
+        x, y = _number(a[f]), _number(b[f])
+        kind, factor = rows[f][1], rows[f][2]
+        deltas.append("–" if x is None or y is None or kind == "text" else _sig3(factor * (y - x), signed=True))
     data = pd.DataFrame(
         {
             "field": fields,
+            "title": [rows[f][0] for f in fields],
             "kind": ["parameter"] * len(params) + ["figure"] * len(figures),
             str(keys[0]): [a[f] for f in fields],
             str(keys[1]): [b[f] for f in fields],
@@ -159,29 +268,28 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str]) -> FigureData:
         }
     )
     fill = [COLORS["table_highlight"] if d else "white" for d in differs]
+    la, lb = (f"<br>{lab}" for lab in labels) if labels is not None else ("", "")
     fig = go.Figure(
         go.Table(
-            columnwidth=[2.4, 1.6, 1.6],
-            header=dict(values=["", f"setup {keys[0]}", f"setup {keys[1]}"]),
+            columnwidth=[3.0, 1.6, 1.6, 1.0],
+            header=dict(values=["", f"A · setup {keys[0]}{la}", f"B · setup {keys[1]}{lb}", "B − A"]),
             cells=dict(
-                values=[
-                    [_title(f) if f in figures else _parameter_title(f) for f in fields],
-                    [_cell(a[f]) for f in fields],
-                    [_cell(b[f]) for f in fields],
-                ],
-                fill=dict(color=[fill] * 3),
+                values=[[rows[f][0] for f in fields], cells_a, cells_b, deltas],
+                align=["left", "right", "right", "right"],
+                fill=dict(color=[fill] * 4),
             ),
         )
     )
     apply(
         fig,
         "Two parameter sets side by side",
-        height=min(120 + 25 * len(fields), 1100),
+        height=130 + 25 * len(fields),
         legend_rows=0,
         margin=dict(l=10, r=10, t=50, b=10),
     )
     caption = (
-        "The parameters (top) and resulting figures (below) of the two selected runs; highlighted rows are "
-        "where they differ."
+        "The parameters (top) and resulting figures (below) of the two selected runs, at 3 significant digits, "
+        "and B minus A; highlighted rows are where they differ. Load and DEL changes are TLAC minus baseline "
+        "(negative: lower load), energy losses baseline minus TLAC (positive: energy lost)."
     )
     return FigureData(fig, data, caption)

@@ -48,11 +48,11 @@ def context_for(uid: str | None) -> AppContext:
 
 def figure_builders():
     """view name -> its module's ``figures(svc, state)``, and the preview strip's."""
-    from app.views import closed_loop, energy, estimation, exceedance, history, preview, separation
+    from app.views import closed_loop, compare, energy, estimation, exceedance, history, preview, separation
 
     return {"estimation": estimation.figures, "separation": separation.figures, "closed-loop": closed_loop.figures,
             "exceedance": exceedance.figures, "energy": energy.figures, "history": history.figures,
-            "preview": preview.figures}
+            "compare": compare.figures, "preview": preview.figures}
 
 
 def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
@@ -89,6 +89,7 @@ def start_warm_up(svc) -> threading.Thread:
 def register_all(app, ctx: AppContext) -> None:
     from app.views import (
         closed_loop,
+        compare,
         energy,
         estimation,
         exceedance,
@@ -103,5 +104,5 @@ def register_all(app, ctx: AppContext) -> None:
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
-                   exports):
+                   compare, exports):
         module.register(app, ctx)

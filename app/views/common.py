@@ -59,6 +59,10 @@ class ViewState:
     hist_a: str | None = None
     hist_b: str | None = None
     thresholds: str = DEFAULT_THRESHOLD_MODE  #: "held-out" or "in-sample"
+    cmp_a: str | None = None  #: the Compare tab's sets A and B (setup digests), case and channel
+    cmp_b: str | None = None
+    cmp_case: int = 0
+    cmp_channel: str = "tower_base_fa"
 
 
 def _case(value, default: int = 0) -> int:
@@ -66,7 +70,7 @@ def _case(value, default: int = 0) -> int:
 
 
 def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabilities=None, hist_a=None,
-               hist_b=None) -> ViewState:
+               hist_b=None, cmp_a=None, cmp_b=None, cmp_case=None, cmp_channel=None) -> ViewState:
     """The ViewState of the page's stores and pickers (anything unusable falls back to defaults)."""
     values = (params_data or {}).get("values") if isinstance(params_data, Mapping) else None
     check = check_params(values) if isinstance(values, Mapping) else None
@@ -76,7 +80,9 @@ def make_state(params_data: Mapping | None, est_case=None, cl_case=None, probabi
     mode = (params_data or {}).get("thresholds") if isinstance(params_data, Mapping) else None
     return ViewState(params, params_digest(params), _case(est_case), _case(cl_case), probs,
                      hist_a if isinstance(hist_a, str) else None, hist_b if isinstance(hist_b, str) else None,
-                     mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE)
+                     mode if mode in THRESHOLD_MODES else DEFAULT_THRESHOLD_MODE,
+                     *(v if isinstance(v, str) else None for v in (cmp_a, cmp_b)), _case(cmp_case),
+                     cmp_channel if isinstance(cmp_channel, str) else "tower_base_fa")
 
 
 def set_name(svc, state: ViewState) -> str:

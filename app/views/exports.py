@@ -25,14 +25,15 @@ MIME = {"png": "image/png", "svg": "image/svg+xml", "html": "text/html", "csv": 
 
 
 def export_figure(svc, trigger: Mapping | None, clicks, params_data, est_case=None, cl_case=None, probabilities=None,
-                  hist_a=None, hist_b=None, image=figure_image) -> list:
-    """[dcc.Download data (or no update), export message] for the export button ``trigger``."""
+                  hist_a=None, hist_b=None, image=figure_image, compare=()) -> list:
+    """[dcc.Download data (or no update), export message] for the export button ``trigger``;
+    ``compare``: the Compare tab's (A, B, case, channel)."""
     if not isinstance(trigger, Mapping) or trigger.get("figure") not in FIGURE_VIEW or not clicks:
         raise PreventUpdate
     name, fmt = trigger["figure"], trigger.get("fmt")
     if fmt not in MIME:
         raise PreventUpdate
-    state = make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b)
+    state = make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
     fd = guarded(memoised(svc, state, figure_builders()[FIGURE_VIEW[name]](svc, state))[name])
     label = set_name(svc, state)
     filename = export_name(name, label, fmt)
@@ -53,8 +54,9 @@ def register(app, actx) -> None:
                   Input({"type": ids.EXPORT, "figure": ALL, "fmt": ALL}, "n_clicks"),
                   State(Ids.PARAMS, "data"), State(Ids.EST_CASE, "value"), State(Ids.CL_CASE, "value"),
                   State(Ids.EXC_PROBS, "value"), State(Ids.HIST_A, "value"), State(Ids.HIST_B, "value"),
-                  prevent_initial_call=True)
-    def _export(_clicks, params_data, est_case, cl_case, probabilities, hist_a, hist_b):
+                  State(Ids.CMP_A, "value"), State(Ids.CMP_B, "value"), State(Ids.CMP_CASE, "value"),
+                  State(Ids.CMP_CHANNEL, "value"), prevent_initial_call=True)
+    def _export(_clicks, params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare):
         clicked = ctx.triggered[0]["value"] if ctx.triggered else None
         return export_figure(actx.svc, ctx.triggered_id, clicked, params_data, est_case, cl_case, probabilities,
-                             hist_a, hist_b)
+                             hist_a, hist_b, compare=compare)

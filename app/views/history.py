@@ -11,6 +11,7 @@ from dash.exceptions import PreventUpdate
 from app.figures import FigureData, compare_runs, tradeoff_figure
 from app.figures.common import empty_figure
 from app.ids import VIEWS, Ids
+from app.services.compare import set_labels
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 
 __all__ = ["layout", "figures", "update", "choices", "register"]
@@ -39,14 +40,16 @@ def figures(svc, state: ViewState) -> dict:
         table = svc.history()
         if table.empty:
             return _empty("no closed-loop TLAC run in the store yet: press Run")
-        return tradeoff_figure(table, selected=tuple(s for s in (state.hist_a, state.hist_b) if s))
+        return tradeoff_figure(table, selected=tuple(s for s in (state.hist_a, state.hist_b) if s),
+                               labels=set_labels(table.to_dict("records")))
 
     def pair():
         table = svc.history()
         a, b = state.hist_a, state.hist_b
         if table.empty or not a or not b or a == b or not {a, b} <= set(table["setup"]):
             return _empty("pick two different runs A and B to compare them")
-        return compare_runs(table, (a, b))
+        rows = [table[table["setup"] == k].iloc[0].to_dict() for k in (a, b)]
+        return compare_runs(table, (a, b), labels=set_labels(rows))
     return {"tradeoff": trade, "compare-runs": pair}
 
 
@@ -62,13 +65,12 @@ def choices(svc, active, params_data, a, b) -> list:
     if table.empty:
         return [[], None, [], None, "No closed-loop TLAC runs of this case set in the store yet."]
     options = []
-    for r in table.itertuples(index=False):
-        row = r._asdict()
+    rows = table.to_dict("records")
+    for row, differs in zip(rows, set_labels(rows), strict=True):
         aep, tower = row.get("energy_loss_aep_pct"), row.get("tower_fa_reduction_pct")
-        figures = "figures n/a" if aep is None or tower is None else f"AEP loss {aep:.2f} %, tower {-tower:+.1f} %"
-        label = (f"setup {row['setup']} · q {row.get('quantile'):g}, p_lim {row.get('p_lim'):g}, "
-                 f"T_BS {row.get('t_bs'):g} s, thresholds {row.get('thresholds', '?')} · {figures}"
-                 + (" · Pareto" if row.get("pareto") else ""))
+        figures = ("figures n/a" if aep is None or tower is None
+                   else f"AEP loss {aep:.3g} %, tower extreme {-tower:+.3g} %")
+        label = f"setup {row['setup']} · {differs} · {figures}" + (" · Pareto" if row.get("pareto") else "")
         options.append({"label": label, "value": row["setup"]})
     setups = [o["value"] for o in options]
     current = None

@@ -368,7 +368,8 @@ def test_tradeoff_markers_pareto_front_and_selection():
     out = tradeoff_figure(table, selected=[keep])
     fig = out.figure
     (points,) = traces(fig, "parameter set")
-    assert len(points.x) == len(table) and "quantile = 0.7" in points.text[0]
+    assert len(points.x) == len(table) and "quantile = 0.7" in points.hovertext[0]
+    assert points.text[0] == f"setup {table['setup'].iloc[0]}"  # without labels: the one name
     (front,) = traces(fig, "Pareto front")
     expected = table[table["pareto"]].sort_values("energy_loss_aep_pct")
     np.testing.assert_allclose(front.x, expected["energy_loss_aep_pct"])
@@ -391,7 +392,7 @@ def test_compare_runs_side_by_side():
     assert not d.loc["t_bs", "differs"] and d.loc["t_bs", "kind"] == "parameter"
     assert d.loc["energy_loss_aep_pct", "kind"] == "figure"
     (table,) = out.figure.data
-    assert table.header.values[1:] == (f"setup {a}", f"setup {b}")
+    assert table.header.values[1:] == (f"A · setup {a}", f"B · setup {b}", "B − A")
     assert "t_bs [s]" in table.cells.values[0]
     with pytest.raises(ConfigError, match="keys"):
         compare_runs(R.tradeoff, (a, "feedfeedfeed"))
@@ -410,3 +411,43 @@ def test_energy_tables_get_the_height_their_rows_need(n_events):
         y0, y1 = tr.domain.y
         header, row = tr.header.height or 28, tr.cells.height or 20  # (plotly's defaults)
         assert (y1 - y0) * plot_px >= header + row * rows - 1e-6, (tr.header.values, rows)
+
+
+def test_tradeoff_axes_hold_zero_and_tick_percentages_as_such():
+    """Markers at x = 0 are not cut off, an energy gain (negative loss) stays on the plot, and a
+    percentage axis reads 0.0009 %, not "900µ"; points carry the labels given (what differs)."""
+    table = R.tradeoff.copy()
+    table["energy_loss_aep_pct"] = [0.0, 0.0009, -0.0004, 0.0012, 0.0003]
+    labels = [f"q {q:g}" for q in table["quantile"]]
+    fig = tradeoff_figure(table, labels=labels).figure
+    lo, hi = fig.layout.xaxis.range
+    assert lo < -0.0004 and hi > 0.0012  # every marker inside, with a margin beyond the extremes and 0
+    assert 0.0 - lo > 0.05 * (0.0012 + 0.0004)
+    for axis in (fig.layout.xaxis, fig.layout.yaxis):
+        assert axis.ticksuffix == " %" and axis.exponentformat == "none" and axis.tickformat == ".3~g"
+    (points,) = traces(fig, "parameter set")
+    assert list(points.text) == labels and "text" in points.mode
+    with pytest.raises(ConfigError, match="labels"):
+        tradeoff_figure(table, labels=labels[:2])
+
+
+def test_compare_runs_reads_at_three_digits_with_units_and_one_sign_convention():
+    table = R.tradeoff.copy()
+    table["del_tower_fa_pct"] = [-1.23456, 0.5, 2.0, -0.0004567, 3.0]
+    table["derated_etm"] = [0.123456, 0.2, 0.3, 0.4, 0.5]
+    table["energy_loss_etm_pct"] = [1234.5678, 0.8, 1.2, 0.0123456, 0.2]
+    a, b = table["setup"].iloc[0], table["setup"].iloc[3]
+    out = compare_runs(table, (a, b), labels=("q 0.7 / p_lim 0.8", "q 0.8 / p_lim 0.9"))
+    (tab,) = out.figure.data
+    rows = {title: (x, y, d) for title, x, y, d in zip(*tab.cells.values, strict=True)}
+    assert rows["quantile [-]"] == ("0.7", "0.8", "+0.1")
+    assert rows["tower-bottom fore-aft extreme change at p = 0.01 [%]"] == ("-9", "-5", "+4")
+    assert rows["tower-bottom fore-aft DEL change [%]"] == ("-1.23", "-0.000457", "+1.23")
+    assert rows["derated time ETM [%]"] == ("12.3", "40", "+27.7")
+    assert rows["energy loss ETM [%]"] == ("1,235", "0.0123", "-1,235")
+    assert rows["energy loss AEP-weighted (NTM) [%]"] == ("0.4", "0.3", "-0.1")
+    titles = list(tab.cells.values[0])
+    assert not any("reduction" in t for t in titles)  # the opposite-signed repeat of the tower change is gone
+    assert all("[" in t for t in titles if t not in ("population", "statistics", "ub_mode", "strategy",
+                                                     "long_buffer", "on the Pareto front"))
+    assert tab.header.values[1] == f"A · setup {a}<br>q 0.7 / p_lim 0.8"
