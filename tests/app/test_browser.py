@@ -49,7 +49,7 @@ def _data(page: Page, figure: str, js: str = "g.data"):
 #: captions of app.views.common.guarded's placeholders: the figure's build raised (or found no baseline)
 ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view opens when")
 #: figures that have data only once closed-loop runs exist (before: a "press Run" placeholder)
-NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs"})
+NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs", *ids.VIEWS["compare"]})
 #: true when the figure has a trace with points (or a table with cells)
 #: (arrays may arrive base64-encoded: {dtype, bdata})
 _HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "
@@ -298,7 +298,7 @@ def test_a_second_browser_context_gets_its_own_results(page: Page, live_app, err
         xs = _data(page, "tradeoff", "Array.from(g._fullData[0].x)")  # decoded (data may hold base64)
         assert len(xs) >= 2
         header = _data(page, "compare-runs", "g.data[0].header.values")
-        assert len(header) == 3 and all("setup" in h for h in header[1:])
+        assert len(header) == 4 and all("setup" in h for h in header[1:3])
     finally:
         other.close()
     assert second_errors == []
@@ -346,3 +346,48 @@ def test_a_failing_job_shows_its_error_and_the_app_stays_usable(page: Page, env,
     page.wait_for_function(
         "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
         "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+
+
+@pytest.fixture
+def compare_app(env, fresh_store, tmp_path, start_server):
+    """``tlac app`` on a store with two closed-loop sets (held-out thresholds): q 0.6 / p_lim 0.6
+    (run first) and q 0.95 / p_lim 0.8; yields (url, [first digest, second digest])."""
+    import dataclasses
+
+    from app.services import Services
+
+    svc = Services(fresh_store, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+    digests = [svc.run_closed_loop(dataclasses.replace(env.params, **kw))["setup"]
+               for kw in ({"quantile": 0.6, "p_lim": 0.6}, {"quantile": 0.95})]
+    return start_server(fresh_store, env.set_file, tmp_path / "server.log"), digests
+
+
+def _pick(page: Page, picker: str, digest: str) -> None:
+    page.click(f"#{picker}")
+    page.locator(".dash-dropdown-option", has_text=f"setup {digest}").first.click()
+
+
+def test_compare_overlays_the_two_picked_sets_and_the_baseline(page: Page, compare_app, errors):
+    url, (first, second) = compare_app
+    _open(page, url)
+    page.click("#tab-compare")
+    compare_figures = ids.VIEWS["compare"]
+    for figure in compare_figures:  # defaults: A the latest set, B the one run before it
+        _wait_figure(page, figure)
+    _pick(page, ids.Ids.CMP_A, first)  # swap them by hand
+    _pick(page, ids.Ids.CMP_B, second)
+    a_name = f"A · setup {first} (q 0.6 / p_lim 0.6)"
+    b_name = f"B · setup {second} (q 0.95 / p_lim 0.8)"
+    page.wait_for_function(
+        "(name) => { const g = document.querySelector('#fig-compare-timeseries .js-plotly-plot'); "
+        "return g && g.data && g.data.some(t => t.name === name); }", arg=a_name, timeout=60_000)
+    for figure in compare_figures:
+        _wait_figure(page, figure)
+        names = set(_data(page, figure, "g.data.filter(t => t.showlegend !== false).map(t => t.name)"))
+        assert {a_name, b_name} <= names, (figure, names)
+        if figure != "compare-energy":  # the energy loss is measured against the baseline: its 0 % line
+            assert "baseline" in names, (figure, names)
+    page.click("#tab-history")
+    _wait_figure(page, "tradeoff")
+    labels = _data(page, "tradeoff", "Array.from(g.data[0].text)")
+    assert sorted(labels) == ["q 0.6 / p_lim 0.6", "q 0.95 / p_lim 0.8"]

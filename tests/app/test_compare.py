@@ -87,7 +87,7 @@ def _direct(env, params):
 
 def _traces(fig, axis: str = "x"):
     """name -> trace of the lines (fits, energy curves, time series) on subplot ``axis``."""
-    return {t.name: t for t in fig.data if t.xaxis == axis and t.x is not None and t.x[0] is not None}
+    return {t.name: t for t in fig.data if (t.xaxis or "x") == axis and t.x is not None and t.x[0] is not None}
 
 
 def test_the_compare_figures_overlay_a_b_and_the_baseline_as_the_analysis_computes_them(pair, env):
@@ -167,7 +167,8 @@ def test_compare_asks_for_two_sets_and_names_a_bad_pick(pair):
     for k in range(4):
         assert out[3 * k + 1].startswith("pick two different stored sets")
     out = compare.update(actx.svc, "compare", READY, None, da, "0123456789ab", 0, "tower_base_fa")
-    assert out[1].startswith("Cannot show this figure: B: '0123456789ab' is not accepted")
+    assert out[1].startswith("Cannot show this figure: B: got '0123456789ab'; allowed: a setup with stored "
+                             "closed-loop runs")
 
 
 def test_history_points_are_labelled_by_what_differs(pair):
