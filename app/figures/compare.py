@@ -126,8 +126,7 @@ def compare_exceedance(baseline: Mapping[str, Any], overlays: Sequence[Overlay],
                                yref=f"y{axis} domain", x=0.02, y=0.02, xanchor="left", yanchor="bottom",
                                align="left", bgcolor="rgba(255,255,255,0.85)", bordercolor=COLORS["grid"],
                                borderwidth=1)
-    apply(fig, "Extreme-load exceedance: baseline, A and B", height=520, panel_titles=True,
-          legend_rows=len(entries))
+    apply(fig, "Extreme-load exceedance: baseline, A and B", height=520, panel_titles=True, legend_rows=2)
     caption = ("Per load, each set's fitted extreme-value curve (line) and its block maxima (markers), "
                "exceedance probability per 100 s segment on a log axis; further left is a lower extreme load at "
                "the same probability. The box gives each set's fitted load change against the baseline.")
@@ -173,7 +172,7 @@ def compare_energy(overlays: Sequence[Overlay]) -> FigureData:
                              legendgroup="baseline", line=dict(color=SET_STYLE["baseline"]["color"], dash="dot")),
                   row=1, col=1)
     apply(fig, "Energy loss per wind speed: A and B against the baseline", height=440, panel_titles=True,
-          legend_rows=len(overlays) + 1)
+          legend_rows=2)
     caption = ("Energy lost against the baseline over the post-transient time of the cases at each wind speed, "
                "in % of the baseline's energy (positive: energy lost); the dotted line is the baseline itself.")
     return FigureData(fig, pd.concat(frames, ignore_index=True), caption)
@@ -211,7 +210,7 @@ def compare_dels(overlays: Sequence[Overlay]) -> FigureData:
         fig.update_yaxes(title_text="lifetime DEL, 1 Hz [MN m]" if col == 1 else None, range=[0, 1.25 * top],
                          row=1, col=col)
     apply(fig, "Lifetime damage-equivalent loads: baseline, A and B", height=440, panel_titles=True,
-          legend_rows=len(entries), barmode="group")
+          legend_rows=2, barmode="overlay")
     caption = ("Rainflow DELs at 1 Hz equivalent cycles of the NTM cases, weighted over the wind-speed bins by "
                "the Rayleigh distribution of the turbine class; the label under each DEL of A and B is its change "
                "against the baseline (negative: less fatigue).")
@@ -255,7 +254,7 @@ def compare_timeseries(baseline: RunData, overlays: Sequence[Overlay], case: int
     fig.update_xaxes(title_text="time [s]")
     fig.update_yaxes(title_text=f"{label} [{disp}]", range=[0.0, 1.05] if channel == "power_setpoint" else None)
     case_name = case_label(baseline.cases, i)
-    apply(fig, f"{_plain(label)}, {case_name}: baseline, A and B", height=440, legend_rows=len(fig.data),
+    apply(fig, f"{_plain(label)}, {case_name}: baseline, A and B", height=440, legend_rows=2,
           hovermode="x unified")
     caption = (f"{case_name}: {_plain(label)} of the baseline and of the same case run with A and B, on one time "
                "axis; the grey band is the discarded start-up transient.")

@@ -252,11 +252,11 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[st
     cells_a = [_cell(a[f], rows[f][1], rows[f][2]) for f in fields]
     cells_b = [_cell(b[f], rows[f][1], rows[f][2]) for f in fields]
     differs = [x != y for x, y in zip(cells_a, cells_b, strict=True)]
-    deltas = []
-    for f in fields:
+    deltas = []  # only where the sets differ, so the eye goes to those rows
+    for f, d in zip(fields, differs, strict=True):
         x, y = _number(a[f]), _number(b[f])
         kind, factor = rows[f][1], rows[f][2]
-        deltas.append("–" if x is None or y is None or kind == "text" else _sig3(factor * (y - x), signed=True))
+        deltas.append("" if not d or x is None or y is None or kind == "text" else _sig3(factor * (y - x), True))
     data = pd.DataFrame(
         {
             "field": fields,
@@ -272,7 +272,8 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[st
     fig = go.Figure(
         go.Table(
             columnwidth=[3.0, 1.6, 1.6, 1.0],
-            header=dict(values=["", f"A · setup {keys[0]}{la}", f"B · setup {keys[1]}{lb}", "B − A"]),
+            header=dict(values=["", f"A · setup {keys[0]}{la}", f"B · setup {keys[1]}{lb}", "B − A"],
+                        align=["left", "right", "right", "right"]),
             cells=dict(
                 values=[[rows[f][0] for f in fields], cells_a, cells_b, deltas],
                 align=["left", "right", "right", "right"],

@@ -59,6 +59,22 @@ def test_set_labels_name_what_varies_over_all_sets():
     assert set_labels(rows[:1]) == ["same parameters"]
 
 
+def test_the_builders_name_a_bad_pick():
+    from app.figures.compare import Overlay, compare_energy, compare_timeseries
+    from tests.app.figure_data import results
+    from tlac_core.schema import ConfigError
+
+    r = results()
+    with pytest.raises(ConfigError, match="channel"):
+        compare_timeseries(r.baseline, [Overlay("A", "A", r.tlac)], 0, "no_such_channel")
+    with pytest.raises(ConfigError, match="case"):
+        compare_timeseries(r.baseline, [Overlay("A", "A", r.tlac)], 99)
+    with pytest.raises(ConfigError, match="overlays"):
+        compare_energy([Overlay("A", "A", r.loss), Overlay("A", "again A", r.loss)])
+    fig = compare_timeseries(r.baseline, [Overlay("A", "A", r.tlac)], 6, "power_setpoint").figure
+    assert [t.name for t in fig.data] == ["A"]  # the baseline has no P_sp: left out, not drawn as zeros
+
+
 # ----------------------------------------------------------------------------- two stored sets
 @pytest.fixture(scope="module")
 def pair(env, tmp_path_factory):
@@ -180,3 +196,18 @@ def test_history_points_are_labelled_by_what_differs(pair):
     labels = dict(zip(sets.customdata, sets.text, strict=True))
     assert labels == {da: "q 0.6 / p_lim 0.6", db: "q 0.95 / p_lim 0.8"}
     assert "textposition" in sets and "text" in sets.mode
+
+
+def test_a_compare_export_holds_the_picked_sets(pair):
+    actx, (pa, _), (da, db) = pair
+    from app.figures.common import export_name
+    from app.views import exports
+
+    name = actx.svc.setup_digest(pa)  # the page's set names the file, as every export
+    sent, msg = exports.export_figure(actx.svc, {"figure": "compare-dels", "fmt": "csv"}, 1, params_store(pa),
+                                      compare=(da, db, 6, "tower_base_fa"))
+    assert sent["filename"] == export_name("compare-dels", name, "csv") and msg == f"Saved {sent['filename']}."
+    lines = sent["content"].splitlines()
+    assert lines[0].split(",")[:4] == ["channel", "role", "set", "del_MNm"]
+    assert {ln.split(",")[1] for ln in lines[1:]} == {"baseline", "A", "B"}
+    assert any(f"setup {db}" in ln for ln in lines[1:])
