@@ -373,7 +373,7 @@ def test_compare_overlays_the_two_picked_sets_and_the_baseline(page: Page, compa
     page.click("#tab-compare")
     compare_figures = ids.VIEWS["compare"]
     for figure in compare_figures:  # defaults: A the latest set, B the one run before it
-        _wait_figure(page, figure)
+        _wait_figure(page, figure, timeout=120_000)  # a new pair: two exceedance fits with bootstrap, two rainflows
     _pick(page, ids.Ids.CMP_A, first)  # swap them by hand
     _pick(page, ids.Ids.CMP_B, second)
     a_name = f"A · setup {first} (q 0.6 / p_lim 0.6)"
