@@ -20,7 +20,7 @@ from tlac_core.analysis.fatigue import del_change
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError, field_specs, to_dict
 
-__all__ = ["differing_params", "set_labels", "set_values", "ComparedSet", "Comparison", "compare_sets",
+__all__ = ["differing_params", "set_labels", "set_values", "stored_sets", "ComparedSet", "Comparison", "compare_sets",
            "COMPARE_PROBABILITY", "SHORT_NAMES"]
 
 #: the exceedance probability (per 100 s segment) whose fitted load change the overlays write
@@ -98,6 +98,17 @@ def set_labels(rows: Sequence[Mapping]) -> list[str]:
 def set_values(params: TlacParams, mode: str) -> dict:
     """The parameter dict of a stored set: its TOML values and its threshold mode."""
     return {**to_dict(params), "thresholds": mode}
+
+
+def stored_sets(svc) -> dict[str, dict]:
+    """Setup digest -> :func:`set_values` of every closed-loop set of the case set stored on
+    this baseline, oldest first: History's sets without their reports (which take seconds)."""
+    out = {}
+    for digest, params in svc._stored_tlac_params().items():
+        mode = svc.mode_of_setup(digest, params)
+        if mode is not None:
+            out[digest] = set_values(params, mode)
+    return out
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -25,7 +25,7 @@ from app.figures.compare import (
     compare_timeseries,
 )
 from app.ids import VIEWS, Ids
-from app.services.compare import compare_sets, set_labels
+from app.services.compare import compare_sets, set_labels, stored_sets
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 from app.views.estimation import case_picker
 
@@ -99,24 +99,21 @@ def choices(svc, active, params_data, a, b) -> list:
     stored, else the latest; B the set run before A."""
     if active != VIEW:
         raise PreventUpdate
-    table = svc.history()
-    if table.empty:
+    stored = stored_sets(svc)  # oldest first
+    if not stored:
         return [[], None, [], None, "No closed-loop TLAC runs of this case set in the store yet: press Run."]
-    rows = [r._asdict() for r in table.itertuples(index=False)]
-    labels = set_labels(rows)
-    options = [{"label": f"setup {r['setup']} · {lab}", "value": r["setup"]} for r, lab in zip(rows, labels,
-                                                                                                strict=True)]
-    setups = [o["value"] for o in options]
+    setups = list(stored)
+    options = [{"label": f"setup {d} · {lab}", "value": d}
+               for d, lab in zip(setups, set_labels(list(stored.values())), strict=True)]
     try:
         state = make_state(params_data)
         current = svc.setup_digest(state.params, state.thresholds)
     except Exception:  # noqa: BLE001 - the current set may not be preparable; fall back to the latest
         current = None
-    order = [d for d in svc.run_order() if d in setups] or setups
-    a = a if a in setups else (current if current in setups else order[-1])
+    a = a if a in setups else (current if current in setups else setups[-1])
     if b not in setups or b == a:
-        prev = svc.previous_run(a)
-        b = prev if prev in setups and prev != a else next((s for s in setups if s != a), None)
+        i = setups.index(a)  # the set run before A, else the latest other one
+        b = setups[i - 1] if i > 0 else next((d for d in reversed(setups) if d != a), None)
     note = f"{len(setups)} stored set(s)." + ("" if b else " Run a second parameter set to compare two.")
     return [options, a, options, b, note]
 
