@@ -10,6 +10,7 @@ from app.ids import Ids
 from app.services import check_params, default_values, params_digest
 from app.views import (
     closed_loop,
+    compare,
     energy,
     estimation,
     exceedance,
@@ -32,6 +33,7 @@ TABS = {
     "exceedance": ("Exceedance", exceedance.layout),
     "energy": ("Energy", energy.layout),
     "history": ("History", history.layout),
+    "compare": ("Compare", compare.layout),
     "imported": ("Imported", imported.layout),
     help.TAB: ("Help", help.layout),
 }
