@@ -23,6 +23,7 @@ class Ids(StrEnum):
     STORE_VERSION = "store-version"  #: changes when any job of the app finishes (the store grew)
     JOB_POLL = "job-poll"
     DOWNLOAD = "download"
+    EXPORT_REQUEST = "export-request"  #: {"figure", "fmt", "clicks", "view"} of the last export click
     TOML_DOWNLOAD = "toml-download"
     # control panel
     PANEL = "panel"

@@ -34,6 +34,7 @@ def _stores(actx, ready: bool, missing: int, total: int) -> list:
         dcc.Store(id=Ids.STORE_VERSION, data=actx.records.store_version()),
         dcc.Interval(id=Ids.JOB_POLL, interval=1000),
         dcc.Download(id=Ids.DOWNLOAD),
+        dcc.Store(id=Ids.EXPORT_REQUEST),
     ]
 
 
