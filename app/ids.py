@@ -33,6 +33,7 @@ class Ids(StrEnum):
     THRESHOLD_NOTE = "threshold-note"  #: where the thresholds come from, with both seed lists
     RESULT_STRIP = "result-strip"  #: the closed-loop outcome of the current set next to Run
     REFERENCE_SET = "reference-set"  #: the set the result strip compares with
+    RESULT_POLL = "result-poll"  #: polls while the strip's report is computed in the background
     RESET = "reset-params"
     PRESET_MATCH = "preset-match"  #: which preset the panel's last valid set equals
     TOML_BUTTON = "download-toml"

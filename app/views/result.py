@@ -4,8 +4,10 @@ p = 0.01 per 100 s segment with their 90 % paired-seed bootstrap intervals, DEL 
 loss, derated time), the preview's open-loop prediction beside it, and the change against a
 reference set (default: the set run before this one).
 
-:func:`strip_rows` is the pure part (report dicts in, rows out); :func:`result_strip` fetches
-the reports through the services."""
+:func:`strip_rows` is the pure part (report dicts in, rows out); :func:`result_strip` reads the
+stored reports (app.services.result_report: the Run job computes a set's report at its end; a set
+run elsewhere gets it once in the background while the strip polls), so a page load never runs
+the bootstrap."""
 
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from dash import Input, Output, State, dcc, html, no_update
 
 from app.ids import Ids
 from app.services import BaselineMissing, ConfigError, StoreError
+from app.services.result_report import COMPUTING, FAILED, NOT_RUN, READY, read_report, request_report
 from app.views.common import make_state
 
 __all__ = ["layout", "strip_rows", "result_strip", "reference_options", "PREVIOUS", "PROBABILITY", "register"]
@@ -37,6 +40,7 @@ def layout() -> html.Section:
         ]),
         html.Div(id=Ids.RESULT_STRIP, className="result-strip", role="status",
                  children="No closed-loop run of this parameter set yet: press Run to get its result here."),
+        dcc.Interval(id=Ids.RESULT_POLL, interval=2000, disabled=True),
     ])
 
 
@@ -116,31 +120,45 @@ def reference_options(svc, current: str | None) -> list[dict]:
     return out
 
 
+def _reference_report(svc, ref: str) -> dict | None:
+    """The reference set's stored report, else its point estimates (no intervals: cheap)."""
+    params, mode = svc.params_of_setup(ref), svc.mode_of_setup(ref)
+    if params is None or mode is None:
+        return None
+    return read_report(svc, params, mode) or svc.report(params, mode)
+
+
 def result_strip(svc, params_data, reference: str | None, baseline_state: Mapping | None) -> list:
-    """[strip content, reference options]."""
+    """[strip content, reference options, poll disabled]: the stored report of the current set
+    (one being computed in the background: a note, and the poll on until it is there)."""
     if not (baseline_state or {}).get("ready"):
-        return ["The result shows here once the baseline runs are built and a closed-loop run is done.", no_update]
+        return ["The result shows here once the baseline runs are built and a closed-loop run is done.", no_update,
+                True]
     state = make_state(params_data)
     try:
         digest = svc.setup_digest(state.params, state.thresholds)
-        report = svc.report(state.params, state.thresholds, intervals=True)
+        report = read_report(svc, state.params, state.thresholds)
+        status, detail = (READY, "") if report is not None else request_report(svc, state.params, state.thresholds)
     except (BaselineMissing, ConfigError, StoreError) as err:
-        return [html.Span(f"No result: {err}", className="error"), no_update]
-    if report is None:  # (the options are listed only with a result: a slider move stays cheap)
-        return [f"No closed-loop run of setup {digest} yet: press Run to get its result here.", no_update]
+        return [html.Span(f"No result: {err}", className="error"), no_update, True]
+    if status == NOT_RUN:  # (the options are listed only with a result: a slider move stays cheap)
+        return [f"No closed-loop run of setup {digest} yet: press Run to get its result here.", no_update, True]
+    if status == COMPUTING:
+        return [f"Setup {digest} has closed-loop runs (stored outside this app's Run): computing its result once "
+                f"({svc.n_boot}-resample bootstrap intervals); it shows here when done.", no_update, False]
+    if status == FAILED:
+        return [html.Span(f"No result for setup {digest}: {detail}", className="error"), no_update, True]
     options = reference_options_safe(svc, digest)
     ref = svc.previous_run(digest) if reference in (None, PREVIOUS) else reference
-    ref_report = None
-    if ref and ref != digest:
-        params, mode = svc.params_of_setup(ref), svc.mode_of_setup(ref)
-        ref_report = svc.report(params, mode) if params is not None and mode is not None else None
+    ref_report = _reference_report(svc, ref) if ref and ref != digest else None
     predicted = svc.preview(state.params, state.thresholds).summary
     rows = strip_rows(report, predicted, ref_report)
     n_seeds = len(report.get("evaluation_seeds") or [])
     note = (f"Setup {digest} · thresholds {state.thresholds} · changes against the baseline on the same "
             f"{n_seeds} evaluation seeds; intervals: 90 % paired-seed bootstrap; p per 100 s segment.")
     warn = [html.Div("; ".join(report["warnings"]), className="status-muted")] if report.get("warnings") else []
-    return [[html.Div(note, className="result-note"), _table(rows, ref_report and f"setup {ref}"), *warn], options]
+    return [[html.Div(note, className="result-note"), _table(rows, ref_report and f"setup {ref}"), *warn], options,
+            True]
 
 
 def reference_options_safe(svc, current: str | None) -> list[dict]:
@@ -152,7 +170,8 @@ def reference_options_safe(svc, current: str | None) -> list[dict]:
 
 def register(app, actx) -> None:
     @app.callback(Output(Ids.RESULT_STRIP, "children"), Output(Ids.REFERENCE_SET, "options"),
+                  Output(Ids.RESULT_POLL, "disabled"),
                   Input(Ids.PARAMS, "data"), Input(Ids.REFERENCE_SET, "value"), Input(Ids.JOB_RESULT, "data"),
-                  Input(Ids.STORE_VERSION, "data"), State(Ids.BASELINE, "data"))
-    def _strip(params_data, reference, _result, _version, baseline_state):
+                  Input(Ids.STORE_VERSION, "data"), Input(Ids.RESULT_POLL, "n_intervals"), State(Ids.BASELINE, "data"))
+    def _strip(params_data, reference, _result, _version, _poll, baseline_state):
         return result_strip(actx.svc, params_data, reference, baseline_state)

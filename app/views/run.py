@@ -22,6 +22,7 @@ from app import ids
 from app.ids import Ids
 from app.jobs import JobFailed, JobRefused, run_job
 from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, values_of
+from app.services.result_report import job_end_report
 from app.views import context_for, result
 from app.views.panel import panel_check
 
@@ -133,7 +134,9 @@ def job_body(actx, set_progress, request: Mapping) -> list:
         mode = (rec.get("payload") or {}).get("thresholds") or DEFAULT_THRESHOLD_MODE
 
         def work(progress):
-            return actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
+            out = actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
+            job_end_report(actx.svc, params, mode)  # the result strip's report, computed here once
+            return out
     t0 = time.time()
     result = run_job(actx.records, job_id, work, set_progress)
     if result["state"] == "cancelled":

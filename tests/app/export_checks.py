@@ -227,9 +227,9 @@ def columns_holding(table: pd.DataFrame, values: tuple[np.ndarray, np.ndarray] |
 
 def read_export_csv(text: str) -> tuple[list[str], pd.DataFrame]:
     """(leading ``#`` comment lines, the table) of an exported CSV."""
-    lines = text.split("\r\n")
+    lines = text.splitlines()
     notes = [ln for ln in lines if ln.startswith("#")]
-    body = "\r\n".join(ln for ln in lines if not ln.startswith("#"))
+    body = "\n".join(ln for ln in lines if not ln.startswith("#"))
     return notes, pd.read_csv(io.StringIO(body))
 
 

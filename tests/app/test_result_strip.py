@@ -11,7 +11,7 @@ import pytest
 
 from app.ids import Ids
 from app.jobs import JobRecords
-from app.services import Services, values_of
+from app.services import Services, result_report, values_of
 from app.settings import AppSettings
 from app.views import AppContext, result, run
 from app.views.panel import params_store
@@ -73,7 +73,8 @@ def _text(component) -> str:
 def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_previous_run(actx, env):
     params = dataclasses.replace(env.params, p_lim=0.7)
     held = params_store(params, "held-out")
-    before, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    before, _, poll_off = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    assert poll_off is True
     assert "No closed-loop run" in before
     first = _run(actx, params, "held-out")
     second = _run(actx, params, "in-sample")
@@ -90,7 +91,7 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     assert direct["held-out"]["load_change_pct"] != direct["in-sample"]["load_change_pct"]
 
     # the in-sample set (run last): its reference is the held-out run before it
-    content, options = result.result_strip(actx.svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
+    content, options, _ = result.result_strip(actx.svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
     assert [o["value"] for o in options] == [result.PREVIOUS, first]
     rows = result.strip_rows(actx.svc.report(params, "in-sample", intervals=True),
                              actx.svc.preview(params, "in-sample").summary, actx.svc.report(params, "held-out"))
@@ -111,10 +112,70 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     assert f"{tower['value']:+.2f}" in text and f"{tower['change']:+.2f}" in text
 
     # the held-out set was run first: "previous" falls back to the latest other run; an explicit pick wins
-    content, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    content, _, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
     assert f"reference setup {second}" in _text(content)
-    content, _ = result.result_strip(actx.svc, held, second, READY)
+    content, _, _ = result.result_strip(actx.svc, held, second, READY)
     assert f"reference setup {second}" in _text(content)
+
+
+# ----------------------------------------------------------------------------- the report is made by the job
+def _fresh(env) -> Services:
+    """The services of a new server process (nothing memoised) on the same store."""
+    return Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+
+
+@pytest.fixture
+def bootstraps(monkeypatch):
+    """Counts the evaluated reports (tlac_report) the services compute from here on."""
+    import app.services.data as data
+
+    calls = []
+    real = data.tlac_report
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs.get("n_boot"))
+        return real(*args, **kwargs)
+    monkeypatch.setattr(data, "tlac_report", counted)
+    return calls
+
+
+def test_the_run_job_stores_the_report_and_a_page_only_reads_it(actx, env, bootstraps):
+    params = dataclasses.replace(env.params, p_lim=0.7)
+    if actx.svc.closed_loop(params, "in-sample") is None:
+        pytest.skip("needs the runs of the strip test above (run the module)")
+    for mode in ("in-sample", "held-out"):  # both sets were run by the job, which stored their reports
+        stored = result_report.read_report(_fresh(env), params, mode)
+        assert stored is not None and result_report.report_file(actx.svc, params, mode).is_file()
+        computed = actx.svc.report(params, mode, intervals=True)  # this process's own, memoised by the job
+        assert stored["load_change_pct"] == pytest.approx(computed["load_change_pct"])
+        assert stored["ci90_pct"] == pytest.approx(computed["ci90_pct"])
+    svc, before = _fresh(env), len(bootstraps)
+    for _ in range(2):  # two page loads of a new server: no bootstrap, the stored report's numbers
+        content, _, poll_off = result.result_strip(svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
+        assert poll_off is True
+    assert [n for n in bootstraps[before:] if n] == []
+    tower = result_report.read_report(svc, params, "in-sample")["load_change_pct"]["tower_fa"]["p0.01"]
+    assert f"{tower:+.2f}" in _text(content) and "reference setup" in _text(content)
+
+
+def test_a_set_run_elsewhere_gets_its_report_once_in_the_background(actx, env, bootstraps):
+    params = dataclasses.replace(env.params, p_lim=0.7)
+    if actx.svc.closed_loop(params, "held-out") is None:
+        pytest.skip("needs the runs of the strip test above (run the module)")
+    path = result_report.report_file(actx.svc, params, "held-out")
+    path.unlink()  # as if the runs came from `tlac simulate` on the command line
+    held = params_store(params, "held-out")
+    svc = _fresh(env)
+    content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
+    assert "computing its result once" in content and poll_off is False  # the page polls
+    result.result_strip(svc, held, result.PREVIOUS, READY)  # a poll while it runs starts nothing more
+    result_report.wait_for_reports(120)
+    content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
+    assert poll_off is True and "closed loop [%]" in _text(content) and path.is_file()
+    for _ in range(2):  # later page loads, in this server and in a new one, read the file
+        result.result_strip(svc, held, result.PREVIOUS, READY)
+        result.result_strip(_fresh(env), held, result.PREVIOUS, READY)
+    assert [n for n in bootstraps if n] == [20]  # one evaluated report with intervals, once
 
 
 # ----------------------------------------------------------------------------- the views after the runs

@@ -1,0 +1,142 @@
+"""The result strip's report, computed once per parameter set and read by the page.
+
+The strip shows the evaluated report of a set's closed-loop runs (tlac_core's tlac_report with
+its 90 % paired-seed bootstrap intervals, ``n_boot`` resamples: seconds to minutes on a loaded
+machine). It is computed where the runs are made: :func:`finish_report` at the end of the Run job
+writes it as JSON under ``<store>/reports/``; the page callback only reads it (:func:`read_report`).
+A set whose runs were stored otherwise (``tlac simulate``/``tlac report`` on the command line, an
+older app) gets it once from a background thread of the server (:func:`request_report`), and the
+page polls until it is there. The file name holds everything the report depends on (the TLAC
+setup, the baseline setup, the case set, the threshold seeds, ``n_boot``), so a file is never
+read for another set; a store that cannot be written keeps reports in this process only.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import threading
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from app.services.errors import BaselineMissing
+from tlac_core.schema import ConfigError
+from tlac_core.store import StoreError
+
+__all__ = ["REPORT_DIR", "report_file", "read_report", "finish_report", "request_report", "wait_for_reports",
+           "job_end_report", "READY", "COMPUTING", "NOT_RUN", "FAILED"]
+
+log = logging.getLogger("tlac.app")
+
+REPORT_DIR = "reports"
+FORMAT = 1  #: bump when the stored report's meaning changes
+READY, COMPUTING, NOT_RUN, FAILED = "ready", "computing", "not run", "failed"
+
+_lock = threading.Lock()
+_threads: dict[str, threading.Thread] = {}
+_memory: dict[str, dict] = {}  #: reports of a store that cannot be written, per file name
+_failed: dict[str, str] = {}  #: why a background computation failed (not retried in this process)
+
+
+def report_file(svc, params, mode: str) -> Path:
+    """The report file of ``params`` with thresholds ``mode`` (whether or not it exists)."""
+    setup = svc.setup_digest(params, mode)
+    spec = {"format": FORMAT, "setup": setup, "baseline": svc.setup.digest, "cases": svc.case_labels(),
+            "threshold_mode": mode, "threshold_seeds": svc.threshold_seeds(mode), "n_boot": svc.n_boot,
+            "turbine_class": svc.case_set.turbine_class}
+    digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+    return Path(svc.cache_dir) / REPORT_DIR / f"{setup}-{digest}.json"
+
+
+def read_report(svc, params, mode: str) -> dict | None:
+    """The stored report of ``params`` (None when it was not computed yet); cheap."""
+    path = report_file(svc, params, mode)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return _memory.get(path.name)
+    except (OSError, ValueError) as err:  # a damaged file is computed again
+        log.warning("result report %s unreadable (%s)", path, err)
+        return None
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
+def finish_report(svc, params, mode: str) -> dict | None:
+    """Compute the report of the stored closed-loop runs of ``params`` and store it (the end of
+    a Run job); None when the runs are not all stored."""
+    report = svc.report(params, mode, intervals=True)
+    if report is None:
+        return None
+    path = report_file(svc, params, mode)
+    text = json.dumps(report, default=_plain, sort_keys=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as err:  # a read-only store: this process keeps it
+        log.warning("result report not stored at %s (%s); kept in memory", path, err)
+        _memory[path.name] = json.loads(text)
+    return json.loads(text)  # exactly what a reader of the file gets
+
+
+def job_end_report(svc, params, mode: str) -> None:
+    """The Run job's last step: :func:`finish_report`; a report that cannot be made (e.g. an AEP
+    weighting that needs two NTM wind speeds) does not fail the job that stored the runs: the
+    page says why when it asks for the report. (A cancel or a time limit still stops the job.)"""
+    try:
+        finish_report(svc, params, mode)
+    except (BaselineMissing, ConfigError, StoreError, ValueError) as err:
+        log.warning("result report not computed at the end of the job: %s", err)
+
+
+def request_report(svc, params, mode: str, on_done: Callable[[], None] | None = None) -> tuple[str, str]:
+    """(state, detail): READY when the report is stored; NOT_RUN when the closed-loop runs are
+    not all stored; FAILED (detail: why) when its computation failed in this process; else
+    COMPUTING, with one background computation per report started (``on_done`` is called after
+    it)."""
+    if read_report(svc, params, mode) is not None:
+        return READY, ""
+    if svc.closed_loop_status(params, mode)[0]:
+        return NOT_RUN, ""
+    name = report_file(svc, params, mode).name
+    if name in _failed:
+        return FAILED, _failed[name]
+
+    def work():
+        try:
+            finish_report(svc, params, mode)
+        except (BaselineMissing, ConfigError, StoreError) as err:
+            _failed[name] = str(err)
+        except Exception as err:  # a bug: say so on the page instead of computing forever
+            log.exception("result report %s failed", name)
+            _failed[name] = f"{type(err).__name__}: {err}"
+        finally:
+            with _lock:
+                _threads.pop(name, None)
+            if on_done is not None:
+                on_done()
+
+    with _lock:
+        if name not in _threads:
+            _threads[name] = threading.Thread(target=work, name=f"tlac-report-{name[:12]}", daemon=True)
+            _threads[name].start()
+    return COMPUTING, ""
+
+
+def wait_for_reports(timeout: float | None = None) -> None:
+    """Wait for the background computations under way (tests, shutdown)."""
+    with _lock:
+        threads = list(_threads.values())
+    for t in threads:
+        t.join(timeout)
