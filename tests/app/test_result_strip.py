@@ -6,6 +6,7 @@ the same parameters with in-sample thresholds (a second setup)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import pytest
 
@@ -147,8 +148,7 @@ def test_the_run_job_stores_the_report_and_a_page_only_reads_it(actx, env, boots
         stored = result_report.read_report(_fresh(env), params, mode)
         assert stored is not None and result_report.report_file(actx.svc, params, mode).is_file()
         computed = actx.svc.report(params, mode, intervals=True)  # this process's own, memoised by the job
-        assert stored["load_change_pct"] == pytest.approx(computed["load_change_pct"])
-        assert stored["ci90_pct"] == pytest.approx(computed["ci90_pct"])
+        assert stored == json.loads(json.dumps(computed, default=lambda v: v.item()))  # the whole report
     svc, before = _fresh(env), len(bootstraps)
     for _ in range(2):  # two page loads of a new server: no bootstrap, the stored report's numbers
         content, _, poll_off = result.result_strip(svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
