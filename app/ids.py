@@ -23,6 +23,7 @@ class Ids(StrEnum):
     STORE_VERSION = "store-version"  #: changes when any job of the app finishes (the store grew)
     JOB_POLL = "job-poll"
     DOWNLOAD = "download"
+    EXPORT_REQUEST = "export-request"  #: {"figure", "fmt", "clicks", "view"} of the last export click
     TOML_DOWNLOAD = "toml-download"
     # control panel
     PANEL = "panel"
@@ -32,6 +33,7 @@ class Ids(StrEnum):
     THRESHOLD_NOTE = "threshold-note"  #: where the thresholds come from, with both seed lists
     RESULT_STRIP = "result-strip"  #: the closed-loop outcome of the current set next to Run
     REFERENCE_SET = "reference-set"  #: the set the result strip compares with
+    RESULT_POLL = "result-poll"  #: polls while the strip's report is computed in the background
     RESET = "reset-params"
     PRESET_MATCH = "preset-match"  #: which preset the panel's last valid set equals
     TOML_BUTTON = "download-toml"
