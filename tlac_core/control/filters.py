@@ -21,6 +21,7 @@ __all__ = [
     "RateLimiter",
     "rate_limited",
     "RunningWindow",
+    "RunningWindows",
     "window_statistics",
 ]
 
@@ -179,6 +180,54 @@ class RunningWindow:
             self.mean = self.buffer.mean(axis=0)
             self.m2 = np.square(self.buffer - self.mean).sum(axis=0)
         return self.mean, np.sqrt(np.maximum(self.m2, 0.0) / n)
+
+
+class RunningWindows:
+    """:class:`RunningWindow` with a window length per case (``lengths`` (n,) samples, or one for
+    all), so cases of several parameter sets share one batch.
+
+    Per case the same arithmetic in the same order as a :class:`RunningWindow` of that case's
+    length (the growing and the sliding update are both computed and the case's own one kept); the
+    exact recomputation once per window sums the case's samples in order (a cumulative sum, never
+    numpy's pairwise reduction, which a lone column would get), as the compiled kernel does.
+    """
+
+    def __init__(self, lengths, n: int):
+        self.length = np.broadcast_to(np.asarray(lengths), (n,)).astype(np.int64)
+        if n < 1 or self.length.min() < 1:
+            raise ValueError(f"lengths: got {np.unique(self.length).tolist()} for {n} cases; allowed: >= 1 sample")
+        self.buffer = np.zeros((int(self.length.max()), n))
+        self.mean = np.zeros(n)
+        self.m2 = np.zeros(n)
+        self.count = np.zeros(n, np.int64)
+        self.pos = np.zeros(n, np.int64)
+        self._cols = np.arange(n)
+
+    @property
+    def full(self) -> np.ndarray:
+        """Per case: the window holds its full length."""
+        return self.count >= self.length
+
+    def step(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Push ``x`` (n,); return (mean, std) over each case's window."""
+        x = np.asarray(x, float)
+        growing = self.count < self.length
+        self.count = self.count + 1
+        d = x - self.mean
+        mean_grow = self.mean + d / self.count  # plain Welford while the window grows
+        m2_grow = self.m2 + d * (x - mean_grow)
+        old = self.buffer[self.pos, self._cols]  # sliding: replace the oldest sample
+        mean_slide = self.mean + (x - old) / self.length
+        m2_slide = self.m2 + (x - old) * (x - mean_slide + old - self.mean)
+        self.mean = np.where(growing, mean_grow, mean_slide)
+        self.m2 = np.where(growing, m2_grow, m2_slide)
+        self.buffer[self.pos, self._cols] = x
+        self.pos = (self.pos + 1) % self.length
+        for c in np.flatnonzero(self.pos == 0):  # once per window: exact, so rounding cannot accumulate
+            samples = self.buffer[: self.length[c], c]
+            self.mean[c] = np.cumsum(samples)[-1] / self.length[c]
+            self.m2[c] = np.cumsum(np.square(samples - self.mean[c]))[-1]
+        return self.mean, np.sqrt(np.maximum(self.m2, 0.0) / np.minimum(self.count, self.length))
 
 
 def window_statistics(signal: np.ndarray, length: int) -> tuple[np.ndarray, np.ndarray]:

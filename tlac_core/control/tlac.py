@@ -31,7 +31,8 @@ from tlac_core.control.stage import Signals
 from tlac_core.schema import ConfigError, Params, param
 from tlac_core.turbine.sensors import Channel
 
-__all__ = ["TlacParams", "PRESETS", "preset", "preset_of", "ThresholdTable", "TlacSupervisor", "psp_law",
+__all__ = ["TlacParams", "PRESETS", "preset", "preset_of", "ThresholdTable", "TlacSupervisor", "CaseParameters",
+           "psp_law",
            "combine_setpoints", "long_mode_update",
            "hold_long", "upper_bounds", "SUPERVISOR_CHANNELS", "FILTER_DAMPING"]
 
@@ -80,6 +81,19 @@ class TlacParams(Params):
         """The statistics used: ('mean',), ('std',) or both."""
         return ("mean", "std") if self.statistics == "both" else (self.statistics,)
 
+    @property
+    def uses_mean(self) -> bool:
+        return "mean" in self.uses
+
+    @property
+    def uses_std(self) -> bool:
+        return "std" in self.uses
+
+    @property
+    def factor_mode(self) -> bool:
+        """delta_UB is a factor over the threshold (else absolute)."""
+        return self.ub_mode == "factor"
+
 
 #: Named parameter sets (TlacParams keyword arguments, SI; unnamed fields at their defaults).
 #: ``paper``: the method's authors' evaluation, the set-point drops to p_lim almost as soon as a
@@ -127,34 +141,33 @@ class ThresholdTable(Params):
         return np.interp(wind_speed, self.wind_speeds, getattr(self, name))
 
 
-def upper_bounds(params: TlacParams, thr_mean: np.ndarray, thr_std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """delta_UB of the mean and std statistics for the thresholds (never below the threshold)."""
-    if params.ub_mode == "factor":
-        return params.ub_factor * thr_mean, params.ub_factor * thr_std
-    return np.maximum(params.ub_mean, thr_mean * 1.0001), np.maximum(params.ub_std, thr_std * 1.0001)
+def upper_bounds(params, thr_mean: np.ndarray, thr_std: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """delta_UB of the mean and std statistics for the thresholds (never below the threshold).
+    ``params``: a :class:`TlacParams` or :class:`CaseParameters` (per-case arrays)."""
+    f = params.factor_mode
+    return (np.where(f, params.ub_factor * thr_mean, np.maximum(params.ub_mean, thr_mean * 1.0001)),
+            np.where(f, params.ub_factor * thr_std, np.maximum(params.ub_std, thr_std * 1.0001)))
 
 
-def psp_law(x: np.ndarray, threshold: np.ndarray, upper: np.ndarray, p_lim: float) -> np.ndarray:
+def psp_law(x: np.ndarray, threshold: np.ndarray, upper: np.ndarray, p_lim) -> np.ndarray:
     """The piecewise-linear set-point of one statistic (see module docstring)."""
     span = np.maximum(upper - threshold, 1e-12)
     frac = np.clip((x - threshold) / span, 0.0, 1.0)
     return 1.0 - (1.0 - p_lim) * frac
 
 
-def combine_setpoints(params: TlacParams, x_mean, x_std, thr_mean, thr_std, u_f, ready) -> np.ndarray:
+def combine_setpoints(params, x_mean, x_std, thr_mean, thr_std, u_f, ready) -> np.ndarray:
     """P_sp before the rate limit: min over the statistics used, 1 outside the band or before the
-    short buffer is full."""
+    short buffer is full. ``params``: a :class:`TlacParams` or :class:`CaseParameters`."""
     ub_mean, ub_std = upper_bounds(params, thr_mean, thr_std)
     p = np.ones(np.shape(x_mean))
-    if "mean" in params.uses:
-        p = np.minimum(p, psp_law(x_mean, thr_mean, ub_mean, params.p_lim))
-    if "std" in params.uses:
-        p = np.minimum(p, psp_law(x_std, thr_std, ub_std, params.p_lim))
+    p = np.where(params.uses_mean, np.minimum(p, psp_law(x_mean, thr_mean, ub_mean, params.p_lim)), p)
+    p = np.where(params.uses_std, np.minimum(p, psp_law(x_std, thr_std, ub_std, params.p_lim)), p)
     in_band = (u_f >= params.u_lb) & (u_f <= params.u_ub)
     return np.where(in_band & ready, p, 1.0)
 
 
-def long_mode_update(on: np.ndarray, x_mean, x_std, thr_mean, thr_std, ready, hysteresis: float) -> np.ndarray:
+def long_mode_update(on: np.ndarray, x_mean, x_std, thr_mean, thr_std, ready, hysteresis) -> np.ndarray:
     """Hysteresis of the long mode: on when either statistic exceeds its threshold, off when both
     are below ``hysteresis`` x threshold."""
     start = ready & ((x_mean > thr_mean) | (x_std > thr_std))
@@ -162,10 +175,92 @@ def long_mode_update(on: np.ndarray, x_mean, x_std, thr_mean, thr_std, ready, hy
     return np.where(on, ~stop, start)
 
 
-def hold_long(params: TlacParams, demand: np.ndarray, long_on: np.ndarray, u_f: np.ndarray) -> np.ndarray:
+def hold_long(params, demand: np.ndarray, long_on: np.ndarray, u_f: np.ndarray) -> np.ndarray:
     """In the long mode (and inside the wind-speed band) the set-point is held at most at p_lim."""
     in_band = (u_f >= params.u_lb) & (u_f <= params.u_ub)
     return np.where(long_on & in_band, np.minimum(demand, params.p_lim), demand)
+
+
+def _per_case(value, n: int, name: str) -> tuple:
+    """``value`` for each of ``n`` cases: one for all, or a sequence of one per case."""
+    if isinstance(value, list | tuple):
+        if len(value) != n:
+            raise ConfigError(name, len(value), f"one for all cases or one per case ({n})")
+        return tuple(value)
+    return (value,) * n
+
+
+@dataclass(frozen=True, eq=False)
+class CaseParameters:
+    """The supervisor's parameters as per-case arrays (n,): one batch may mix parameter sets
+    (each case keeps the numbers a batch of its own set would give). Attribute names as in
+    :class:`TlacParams`, so the law functions above take either."""
+
+    p_lim: np.ndarray  #: lowest set-point [-]
+    u_lb: np.ndarray  #: active band, lower wind speed [m/s]
+    u_ub: np.ndarray  #: active band, upper wind speed [m/s]
+    ub_factor: np.ndarray  #: delta_UB factor [-]
+    ub_mean: np.ndarray  #: absolute delta_UB of the mean [1/s]
+    ub_std: np.ndarray  #: absolute delta_UB of the std [1/s]
+    long_hysteresis: np.ndarray  #: long-mode end fraction [-]
+    long_pitch_gain: np.ndarray  #: pitch gain factor in the long mode [-]
+    rate_limit: np.ndarray  #: largest change of P_sp [1/s]
+    t_bs: np.ndarray  #: short buffer [s]
+    t_bl: np.ndarray  #: long buffer [s]
+    cutoff: np.ndarray  #: estimate filter cut-off [Hz]
+    factor_mode: np.ndarray  #: bool: delta_UB as a factor
+    uses_mean: np.ndarray  #: bool
+    uses_std: np.ndarray  #: bool
+    long_buffer: np.ndarray  #: bool
+    tables: tuple[ThresholdTable, ...]  #: distinct threshold tables
+    table_index: np.ndarray  #: int: each case's table in ``tables``
+
+    @classmethod
+    def of(cls, params, thresholds, cutoff, n: int) -> CaseParameters:
+        """From one :class:`TlacParams`, :class:`ThresholdTable` and cut-off [Hz] for all ``n``
+        cases, or a sequence of one per case of each."""
+        ps = _per_case(params, n, "params")
+        thr = _per_case(thresholds, n, "thresholds")
+        cuts = _per_case(cutoff, n, "cutoff")
+        for c in cuts:
+            if not (c and math.isfinite(c) and c > 0):
+                raise ConfigError("cutoff", c, "a resolved cut-off frequency > 0 Hz")
+        tables: list[ThresholdTable] = []
+        index = []
+        for t in thr:
+            if t not in tables:
+                tables.append(t)
+            index.append(tables.index(t))
+
+        def arr(name, dtype=float):
+            return np.array([getattr(p, name) for p in ps], dtype)
+
+        return cls(**{k: arr(k) for k in ("p_lim", "u_lb", "u_ub", "ub_factor", "ub_mean", "ub_std",
+                                           "long_hysteresis", "long_pitch_gain", "rate_limit", "t_bs", "t_bl")},
+                   cutoff=np.array(cuts, float),
+                   **{k: arr(k, bool) for k in ("factor_mode", "uses_mean", "uses_std", "long_buffer")},
+                   tables=tuple(tables), table_index=np.array(index, np.int64))
+
+    def threshold(self, name: str, wind_speed: np.ndarray) -> np.ndarray:
+        """Threshold ``name`` of each case's table at its (filtered estimated) wind speed [m/s]."""
+        if len(self.tables) == 1:
+            return self.tables[0].at(name, wind_speed)
+        out = np.empty(np.shape(wind_speed))
+        for i, table in enumerate(self.tables):
+            sel = self.table_index == i
+            out[sel] = table.at(name, wind_speed[sel])
+        return out
+
+    def window_lengths(self, buffer: str, dt: float) -> np.ndarray:
+        """Samples of the short (``t_bs``) or long (``t_bl``) buffer per case at step ``dt`` [s]."""
+        return np.array([max(1, round(t / dt)) for t in getattr(self, buffer)], np.int64)
+
+    def lowpass(self, dt: float) -> filters.Biquad:
+        """The estimate filter with each case's cut-off (coefficients (n,) arrays)."""
+        unique = {c: filters.lowpass2(c, FILTER_DAMPING, dt) for c in np.unique(self.cutoff).tolist()}
+        per = [unique[c] for c in self.cutoff.tolist()]
+        coef = [np.array([getattr(f, k) for f in per]) for k in ("b0", "b1", "b2", "a1", "a2")]
+        return filters.Biquad(tuple(coef[:3]), tuple(coef[3:]), self.cutoff.size)
 
 
 SUPERVISOR_CHANNELS = {
@@ -186,47 +281,50 @@ SUPERVISOR_CHANNELS = {
 class TlacSupervisor:
     """Engine stage. Reads ``est_u_eff``, ``est_delta_v``, ``est_delta_h``; writes
     :data:`SUPERVISOR_CHANNELS`, among them ``power_setpoint`` and ``pitch_gain_factor`` for the
-    baseline controller. ``cutoff`` [Hz] must be resolved (not None)."""
+    baseline controller. ``params``, ``thresholds`` and the resolved ``cutoff`` [Hz]: one for all
+    cases, or a sequence of one per case of the batch (a batch mixing parameter sets)."""
 
     outputs = SUPERVISOR_CHANNELS
 
-    def __init__(self, params: TlacParams, thresholds: ThresholdTable, cutoff: float):
-        if not (cutoff and math.isfinite(cutoff) and cutoff > 0):
-            raise ConfigError("cutoff", cutoff, "a resolved cut-off frequency > 0 Hz")
-        self.p, self.thr, self.cutoff = params, thresholds, float(cutoff)
+    def __init__(self, params, thresholds, cutoff):
+        for c in cutoff if isinstance(cutoff, list | tuple) else (cutoff,):
+            if not (c and math.isfinite(c) and c > 0):
+                raise ConfigError("cutoff", c, "a resolved cut-off frequency > 0 Hz")
+        self.params, self.thresholds, self.cutoff = params, thresholds, cutoff
 
     def reset(self, signals: Signals, dt: float) -> None:
-        p, n = self.p, signals["est_u_eff"].shape[0]
-        self.filters = {k: filters.lowpass2(self.cutoff, FILTER_DAMPING, dt, n)
-                        for k in ("est_u_eff", "est_delta_v", "est_delta_h")}
+        n = signals["est_u_eff"].shape[0]
+        self.cp = cp = CaseParameters.of(self.params, self.thresholds, self.cutoff, n)
+        self.filters = {k: cp.lowpass(dt) for k in ("est_u_eff", "est_delta_v", "est_delta_h")}
         for k, f in self.filters.items():
             f.reset(signals[k])
-        self.short = filters.RunningWindow(max(1, round(p.t_bs / dt)), n)
-        self.long = filters.RunningWindow(max(1, round(p.t_bl / dt)), n)
-        self.rate = filters.RateLimiter(p.rate_limit, dt, n)
+        self.short = filters.RunningWindows(cp.window_lengths("t_bs", dt), n)
+        self.long = filters.RunningWindows(cp.window_lengths("t_bl", dt), n)
+        self.rate = filters.RateLimiter(cp.rate_limit, dt, n)
         self.rate.reset(np.ones(n))
         self.long_on = np.zeros(n, bool)
-        self._write(signals, signals["est_u_eff"], np.zeros(n), np.zeros(n), np.zeros(n),
-                    self.thr.at("mean", signals["est_u_eff"]), self.thr.at("std", signals["est_u_eff"]), np.ones(n),
-                    np.ones(n))
+        u0 = signals["est_u_eff"]
+        self._write(signals, u0, np.zeros(n), np.zeros(n), np.zeros(n), cp.threshold("mean", u0),
+                    cp.threshold("std", u0), np.ones(n), np.ones(n))
 
     def _write(self, s, u_f, delta, mean, std, thr_m, thr_s, demand, psp) -> None:
         s.update(tlac_u_filtered=u_f, tlac_delta_filtered=delta, tlac_delta_mean=mean, tlac_delta_std=std,
                  tlac_threshold_mean=thr_m, tlac_threshold_std=thr_s, tlac_psp_demand=demand, power_setpoint=psp,
                  tlac_active=(psp < 1.0 - 1e-9).astype(float), tlac_long_mode=self.long_on.astype(float),
-                 pitch_gain_factor=np.where(self.long_on, self.p.long_pitch_gain, 1.0))
+                 pitch_gain_factor=np.where(self.long_on, self.cp.long_pitch_gain, 1.0))
 
     def step(self, signals: Signals) -> None:
-        p, thr = self.p, self.thr
+        cp = self.cp
         u_f = self.filters["est_u_eff"].step(signals["est_u_eff"])
         delta = np.hypot(self.filters["est_delta_v"].step(signals["est_delta_v"]),
                          self.filters["est_delta_h"].step(signals["est_delta_h"]))
         mean, std = self.short.step(delta)
-        thr_m, thr_s = thr.at("mean", u_f), thr.at("std", u_f)
-        demand = combine_setpoints(p, mean, std, thr_m, thr_s, u_f, self.short.full)
-        if p.long_buffer:
+        thr_m, thr_s = cp.threshold("mean", u_f), cp.threshold("std", u_f)
+        demand = combine_setpoints(cp, mean, std, thr_m, thr_s, u_f, self.short.full)
+        if cp.long_buffer.any():  # cases without the long buffer: never in the long mode
             l_mean, l_std = self.long.step(delta)
-            self.long_on = long_mode_update(self.long_on, l_mean, l_std, thr.at("long_mean", u_f),
-                                            thr.at("long_std", u_f), self.long.full, p.long_hysteresis)
-            demand = hold_long(p, demand, self.long_on, u_f)
+            on = long_mode_update(self.long_on, l_mean, l_std, cp.threshold("long_mean", u_f),
+                                  cp.threshold("long_std", u_f), self.long.full, cp.long_hysteresis)
+            self.long_on = on & cp.long_buffer
+            demand = hold_long(cp, demand, self.long_on, u_f)
         self._write(signals, u_f, delta, mean, std, thr_m, thr_s, demand, self.rate.step(demand))

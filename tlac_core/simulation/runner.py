@@ -5,6 +5,11 @@ size in a fixed order (so the numbers do not depend on the executor: in-process,
 or Dask's ``Client.get_executor()``), each batch runs as one task, and the parent process writes
 each finished case into the store (idempotent: a task executed twice stores one result).
 
+:func:`run_case_sets` runs several setups' case lists as one run over (setup x case): setups of
+one :attr:`~tlac_core.simulation.setup.Setup.batch_key` (TLAC parameter sets on one baseline)
+share batches, each case with its own setup's supervisor parameters and stored under its own
+setup's key, so every entry is the one a separate run of that setup stores.
+
 The store is passed in (any object with ``key_for``, ``get``, ``put``; see tlac_core.store), so
 this layer never imports it.
 """
@@ -30,7 +35,7 @@ from tlac_core.simulation.result import SimulationResult
 from tlac_core.simulation.setup import Setup
 from tlac_core.wind.field import WindField
 
-__all__ = ["run_batch", "run_cases", "RunSummary", "DEFAULT_BATCH"]
+__all__ = ["run_batch", "run_cases", "run_case_sets", "RunSummary", "DEFAULT_BATCH"]
 
 #: Cases per task. Fixed, so that every executor runs the same batches.
 DEFAULT_BATCH = 18
@@ -40,8 +45,10 @@ CaseProgress = Callable[[float, int], None]
 
 
 def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike | None = None,
-              progress: Callable[[int, int], None] | None = None) -> SimulationResult:
-    """Simulate ``cases`` together (one batch, one time loop). All must share a duration."""
+              progress: Callable[[int, int], None] | None = None,
+              setups: Sequence[Setup] | None = None) -> SimulationResult:
+    """Simulate ``cases`` together (one batch, one time loop). All must share a duration. With
+    ``setups`` (one per case, all of ``setup``'s batch key) case ``i`` runs with ``setups[i]``."""
     cases = list(cases)
     durations = {c.duration for c in cases}
     if len(durations) != 1:
@@ -51,14 +58,16 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
     field_ = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
                                  setup.turbine.rotor_diameter)
     x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy)
-    stages = setup.stages(model, cases, cache)
+    stages = setup.stages(model, cases, cache) if setups is None else setup.batch_stages(model, cases, list(setups),
+                                                                                         cache)
     return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress)
 
 
-def _batch_task(setup: Setup, cases: list[Case], cache_dir: str) -> tuple[list[dict[str, np.ndarray]], dict, float]:
+def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,
+                setups: list[Setup] | None = None) -> tuple[list[dict[str, np.ndarray]], dict, float]:
     """Executor task: run one batch, return per-case arrays, units and the wall time."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
-    res = run_batch(setup, cases, cache_dir)
+    res = run_batch(setup, cases, cache_dir, setups=setups)
     per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
     units = {k: list(v) for k, v in res.units.items()}
     return per_case, units, res.wall_time
@@ -113,6 +122,34 @@ def run_cases(
     ``BrokenProcessPool``; ``time_limit`` [s] exceeded: ``TimeoutError``; a progress callback
     that raises) keeps them and a rerun computes only the rest.
     """
+    cases = list(cases)
+    if not cases:
+        raise ConfigError("cases", 0, "at least one case")
+    return _run_items([(setup, c) for c in cases], store, executor, cache_dir, batch_size, progress, time_limit)
+
+
+def run_case_sets(
+    jobs: Sequence[tuple[Setup, Sequence[Case]]],
+    store,
+    *,
+    executor: Executor | None = None,
+    cache_dir: str | os.PathLike | None = None,
+    batch_size: int = DEFAULT_BATCH,
+    progress: CaseProgress | None = None,
+    time_limit: float | None = None,
+) -> RunSummary:
+    """:func:`run_cases` for several (setup, cases) jobs at once, as one run over (setup x case):
+    the missing (setup, case) pairs of one batch key and duration are cut into shared batches in
+    job order. Each pair is stored under ``setup.key_spec(case)``, what a separate
+    :func:`run_cases` of that setup stores. The summary's keys are in job order."""
+    items = [(setup, c) for setup, cases in jobs for c in cases]
+    if not items:
+        raise ConfigError("jobs", len(jobs), "at least one (setup, cases) job with a case")
+    return _run_items(items, store, executor, cache_dir, batch_size, progress, time_limit)
+
+
+def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batch_size, progress,
+               time_limit) -> RunSummary:
     started = time.perf_counter()
 
     def remaining() -> float | None:
@@ -123,33 +160,40 @@ def run_cases(
             raise TimeoutError(f"the run exceeded its time limit of {time_limit:g} s")
         return left
 
-    cases = list(cases)
-    if not cases:
-        raise ConfigError("cases", 0, "at least one case")
     if batch_size < 1:
         raise ConfigError("batch_size", batch_size, ">= 1")
     cache = str(resolve_cache_dir(cache_dir if cache_dir is not None else getattr(store, "root", None)))
-    for c in cases:  # fail before any work when a box cannot cover a case (deterministic cases need none)
+    for setup, c in items:  # fail before any work when a box cannot cover a case (deterministic cases need none)
         if not c.deterministic:
             setup.box.check_covers(c.wind_speed, c.duration, setup.turbine.rotor_diameter)
-    keys = [store.key_for(setup.key_spec(c)) for c in cases]
+    keys = [store.key_for(setup.key_spec(c)) for setup, c in items]
     todo = [i for i, k in enumerate(keys) if not store.contains(k) or store.get(k) is None]
     todo_unique = list(dict.fromkeys(keys[i] for i in todo))  # the same case twice runs once
     first = {k: i for i, k in reversed(list(enumerate(keys)))}
     missing = [first[k] for k in todo_unique]
-    by_duration: dict[float, list[int]] = {}
+    groups: dict[tuple[str, float], list[int]] = {}
     for i in missing:
-        by_duration.setdefault(cases[i].duration, []).append(i)
-    batches = [idx[j:j + batch_size] for idx in by_duration.values() for j in range(0, len(idx), batch_size)]
-    total = len(cases)
+        setup, c = items[i]
+        groups.setdefault((setup.batch_key, c.duration), []).append(i)
+    batches = [idx[j:j + batch_size] for idx in groups.values() for j in range(0, len(idx), batch_size)]
+    total = len(items)
     done_before = total - len(missing)
     if progress is not None:
         progress(done_before, total)
     simulated = 0.0
+
+    def task_args(b: list[int]):
+        setups = [items[i][0] for i in b]
+        mixed = None if all(s.digest == setups[0].digest for s in setups) else setups
+        return setups[0], [items[i][1] for i in b], mixed
+
     if executor is None:
         futures = None
     else:
-        futures = [executor.submit(_batch_task, setup, [cases[i] for i in b], cache) for b in batches]
+        futures = []
+        for b in batches:
+            lead, batch_cases, mixed = task_args(b)
+            futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed))
     done = done_before
     for n_b, b in enumerate(batches):
         if futures is None:
@@ -157,7 +201,8 @@ def run_cases(
                 remaining()
                 if progress is not None:
                     progress(done + size * k / n, total)
-            res = run_batch(setup, [cases[i] for i in b], cache, step_progress)
+            lead, batch_cases, mixed = task_args(b)
+            res = run_batch(lead, batch_cases, cache, step_progress, setups=mixed)
             per_case = [{"time": res.time, **{k: v[j] for k, v in res.channels.items()}} for j in range(len(b))]
             units = {k: list(v) for k, v in res.units.items()}
         else:
@@ -168,11 +213,11 @@ def run_cases(
                     f.cancel()
                 raise
         for j, i in enumerate(b):
-            meta, summary = _meta(setup, cases[i], units)
-            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=setup.key_spec(cases[i]))
-            simulated += cases[i].duration
+            setup, case = items[i]
+            meta, summary = _meta(setup, case, units)
+            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=setup.key_spec(case))
+            simulated += case.duration
         done += len(b)
         if progress is not None:
             progress(done, total)
     return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
-

@@ -157,6 +157,27 @@ class Setup:
         """Short hash of :meth:`descriptor` (names a parameter set in file names and tables)."""
         return hashlib.sha256(canonical_json(self.descriptor()).encode()).hexdigest()[:12]
 
+    @functools.cached_property
+    def batch_key(self) -> str:
+        """Setups with equal keys may share one batch, each case with its own setup
+        (:meth:`batch_stages`). Here the whole descriptor and the stage path: a baseline batch runs
+        one setup; :class:`~tlac_core.simulation.tlac_setup.TlacSetup` leaves out its supervisor."""
+        return f"{self.digest}-{int(self.compiled_stages)}"
+
+    def batch_stages(self, model: TurbineModel, cases: list[Case], setups: list[Setup],
+                     cache_dir=None) -> list[Stage]:
+        """The stages of a batch whose case ``i`` runs with ``setups[i]`` (all of this
+        :attr:`batch_key`)."""
+        self._check_batch(cases, setups)
+        return self.stages(model, cases, cache_dir)
+
+    def _check_batch(self, cases: list[Case], setups: list[Setup]) -> None:
+        if len(setups) != len(cases):
+            raise ConfigError("setups", len(setups), f"one per case ({len(cases)})")
+        for s in setups:
+            if s.batch_key != self.batch_key:
+                raise ConfigError("setups", s.batch_key, f"setups of one batch key ({self.batch_key})")
+
     def key_spec(self, case: Case) -> dict[str, Any]:
         """The store-key specification of ``case`` run with this setup."""
         return {"kind": "run", "case": to_dict(case, edge=False), "setup": self.descriptor()}

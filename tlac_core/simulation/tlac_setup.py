@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+import hashlib
 from dataclasses import dataclass, field
 from typing import Any
 
 from tlac_core.config import Case
 from tlac_core.control.stage import Stage
 from tlac_core.control.tlac import ThresholdTable, TlacParams, TlacSupervisor
-from tlac_core.schema import ConfigError, to_dict
+from tlac_core.schema import ConfigError, canonical_json, to_dict
 from tlac_core.simulation.setup import Setup
 from tlac_core.turbine.model import TurbineModel
 
@@ -43,12 +45,30 @@ class TlacSetup(Setup):
         return "tlac"
 
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
+        return self._stages(model, self.tlac, self.thresholds, self.cutoff, cache_dir)
+
+    @functools.cached_property
+    def batch_key(self) -> str:
+        """The descriptor without the supervisor's parameters, thresholds and cut-off (per case
+        in a batch), and the stage path: TLAC setups that differ only there share batches."""
+        d = {k: v for k, v in self.descriptor().items() if k not in ("tlac", "thresholds", "cutoff")}
+        return f"tlac-{hashlib.sha256(canonical_json(d).encode()).hexdigest()[:12]}-{int(self.compiled_stages)}"
+
+    def batch_stages(self, model: TurbineModel, cases: list[Case], setups: list[Setup],
+                     cache_dir=None) -> list[Stage]:
+        """The stages of a batch mixing parameter sets: case ``i`` gets the supervisor parameters,
+        thresholds and cut-off of ``setups[i]`` (per-case arrays inside the supervisor stage)."""
+        self._check_batch(cases, setups)
+        return self._stages(model, [s.tlac for s in setups], [s.thresholds for s in setups],
+                            [s.cutoff for s in setups], cache_dir)
+
+    def _stages(self, model, params, thresholds, cutoff, cache_dir) -> list[Stage]:
         self.check_calibration()
         if self.compiled_stages:
             from tlac_core.control.compiled_tlac import CompiledTlacSupervisor
-            supervisor: Stage = CompiledTlacSupervisor(self.tlac, self.thresholds, self.cutoff)
+            supervisor: Stage = CompiledTlacSupervisor(params, thresholds, cutoff)
         else:
-            supervisor = TlacSupervisor(self.tlac, self.thresholds, self.cutoff)
+            supervisor = TlacSupervisor(params, thresholds, cutoff)
         return [self.estimator_stage(model, cache_dir), supervisor, self.baseline_stage()]
 
     def _describe(self) -> dict[str, Any]:
