@@ -119,6 +119,8 @@ def progress_bar(total: int, label: str, enabled: bool = True):
     last = [0.0]
 
     def update(done: float, total_: int) -> None:
+        if total_ != bar.total:  # a total that becomes known on the way (e.g. a sweep's phases)
+            bar.total = total_
         bar.update(done - last[0])
         last[0] = done
 

@@ -36,7 +36,8 @@ def run(args) -> int:
     n_boot = number("--n-boot", args.n_boot, int, 0, 10000)
     cases = resolve_case_set(args.case_set).cases()
     store = open_store(args)
-    with pool as ex, progress_bar(len(grid), "parameter sets", sys.stderr.isatty()) as update:
+    runs = len(grid) * len(cases) * (1 if args.no_ceiling else 2)  # the bar follows the sweep's own count
+    with pool as ex, progress_bar(runs, "runs (set x case)", sys.stderr.isatty()) as update:
         table = sweep(store, grid, cases, baseline_setup(args), executor=ex, progress=update,
                       thresholds=args.thresholds,
                       ceiling=not args.no_ceiling, n_boot=n_boot)

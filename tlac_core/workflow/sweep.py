@@ -1,4 +1,10 @@
-"""Parameter sweeps: a grid of TLAC parameter sets through the runner, as a trade-off table."""
+"""Parameter sweeps: a grid of TLAC parameter sets through the runner, as a trade-off table.
+
+The closed-loop runs of all sets (and their actuator ceilings) are one batched run over
+(parameter set x case) (:func:`~tlac_core.simulation.runner.run_case_sets`): batches mix sets,
+the supervisor taking each case's parameters, and every run is stored under the key a separate
+run of its set gives, so history and dashboard see the same entries.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +19,7 @@ from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError, field_specs, from_dict, to_dict
 from tlac_core.simulation.setup import Setup
 from tlac_core.workflow.reports import report_row, tlac_report
-from tlac_core.workflow.tlac import run_tlac
+from tlac_core.workflow.tlac import prepare_tlac, run_tlac
 
 __all__ = ["load_grid", "sweep", "MAX_GRID"]
 
@@ -55,22 +61,64 @@ def load_grid(path: str | Path, base: TlacParams | None = None) -> list[TlacPara
 
 
 def sweep(store, grid: list[TlacParams], cases, baseline_setup: Setup, *, executor=None, progress=None,
-          cache_dir=None, thresholds: str = "held-out", ceiling: bool = True, n_boot: int = 200) -> pd.DataFrame:
+          cache_dir=None, thresholds: str = "held-out", ceiling: bool = True, n_boot: int = 200,
+          batched: bool = True) -> pd.DataFrame:
     """Run every parameter set of ``grid`` closed loop on ``cases``; one row per set with its
     varied parameters, the load changes with their intervals and as a fraction of the ceiling,
     DEL changes, energy losses and derated fractions, and ``pareto`` (AEP-weighted loss vs
     tower-bottom reduction at probability 0.01). Thresholds and ceiling as in
-    :func:`~tlac_core.workflow.tlac.run_tlac` (the ceiling runs once per p_lim, band and strategy)."""
+    :func:`~tlac_core.workflow.tlac.run_tlac` (the ceiling runs once per p_lim, band and strategy).
+
+    ``progress(done, total)`` counts runs (cases) over the baseline and the closed-loop phases.
+    ``batched`` False runs each set's closed loop on its own (the previous path, same numbers)."""
+    from tlac_core.analysis.replay import replay
+    from tlac_core.simulation.runner import run_case_sets, run_cases
+    from tlac_core.workflow.evaluation import ceiling_setup
+    from tlac_core.workflow.runs import load_runs
+
+    cases = list(cases)
+    if not grid:
+        raise ConfigError("grid", 0, "at least one parameter set")
+    # phase 1: baseline runs (the first set computes them), cut-offs, thresholds and replays per set
+    closed = len(grid) * len(cases) * (2 if ceiling else 1)  # estimate until the ceilings are known
+    phase1 = [0.0]
+
+    def report_baseline(done, total):
+        phase1[0] = total
+        if progress is not None:
+            progress(done, total + closed)
+
+    first = run_tlac(store, grid[0], cases, baseline_setup, executor=executor, progress=report_baseline,
+                     cache_dir=cache_dir, thresholds=thresholds, closed_loop=False, ceiling=False)
+    rated = baseline_setup.turbine.generator.rated_power
+    prepared, replay_s = [first.prepared], [first.replay.elapsed_s]
+    for params in grid[1:]:  # the same baseline and threshold runs: loaded once, not per set
+        prep = prepare_tlac(params, baseline_setup, first.threshold_runs)
+        stats = prep.thresholds.statistics if first.threshold_mode == "in-sample" else None
+        prepared.append(prep)
+        replay_s.append(replay(first.baseline, params, prep.setup.thresholds, prep.cutoff, rated,
+                               statistics=stats).elapsed_s)
+    ceilings = [ceiling_setup(p, baseline_setup, pr.cutoff) if ceiling else None
+                for p, pr in zip(grid, prepared, strict=True)]
+    # phase 2: every set's closed loop and the distinct ceilings, one run over (set x case)
+    jobs = [(pr.setup, cases) for pr in prepared]
+    jobs += list({c.digest: (c, cases) for c in ceilings if c is not None}.values())
+
+    def step(done, total):
+        if progress is not None:
+            progress(phase1[0] + done, phase1[0] + total)
+
+    if batched:
+        run_case_sets(jobs, store, executor=executor, cache_dir=cache_dir, progress=step)
+    else:
+        for k, (setup, job_cases) in enumerate(jobs):
+            run_cases(job_cases, setup, store, executor=executor, cache_dir=cache_dir,
+                      progress=lambda d, _t, k=k: step(k * len(cases) + d, len(jobs) * len(cases)))
     rows = []
-    for i, params in enumerate(grid):
-        def step(done, total, i=i):
-            if progress is not None:
-                progress(i + done / max(total, 1), len(grid))
-        run = run_tlac(store, params, cases, baseline_setup, executor=executor, progress=step, cache_dir=cache_dir,
-                       thresholds=thresholds, ceiling=ceiling)
-        rep = tlac_report(run.baseline, run.tlac, replay_s=run.replay.elapsed_s, ceiling=run.ceiling,
-                          threshold_mode=run.threshold_mode, threshold_seeds=run.threshold_seeds,
-                          evaluation_seeds=run.evaluation_seeds, n_boot=n_boot)
-        rows.append({**to_dict(params), "setup": run.prepared.setup.digest, "cutoff_hz": run.prepared.cutoff,
-                     **report_row(rep)})
+    for params, prep, ceil, rep_s in zip(grid, prepared, ceilings, replay_s, strict=True):
+        rep = tlac_report(first.baseline, load_runs(store, prep.setup, cases), replay_s=rep_s,
+                          ceiling=None if ceil is None else load_runs(store, ceil, cases),
+                          threshold_mode=first.threshold_mode, threshold_seeds=first.threshold_seeds,
+                          evaluation_seeds=first.evaluation_seeds, n_boot=n_boot)
+        rows.append({**to_dict(params), "setup": prep.setup.digest, "cutoff_hz": prep.cutoff, **report_row(rep)})
     return tradeoff_table(rows)

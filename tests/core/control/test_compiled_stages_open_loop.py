@@ -87,3 +87,27 @@ def test_estimator_bit_identical(calibrate, tmp_path):
                 "generator_torque": r.uniform(5e4, 1.6e5, N), "hub_wind_speed": r.uniform(8, 16, N)}
 
     _drive(WindEstimator(tables, config), CompiledWindEstimator(tables, config), signals, 1000)
+
+
+# one batch mixing parameter sets (a batched sweep): per case its own parameters, thresholds, cut-off
+MIXED_SETS = [(TlacParams(t_bs=5.0, t_bl=31.0), THR, 0.1),
+              (TlacParams(t_bs=7.0, t_bl=40.0, ub_mode="absolute", statistics="mean", long_buffer=False, p_lim=0.7),
+               THR, 0.13),
+              (TlacParams(t_bs=6.0, t_bl=30.0, statistics="std", long_pitch_gain=1.7, rate_limit=0.05,
+                          long_hysteresis=0.6),
+               ThresholdTable(wind_speeds=(10.0, 14.0), mean=(0.025, 0.03), std=(0.008, 0.011),
+                              long_mean=(0.015, 0.02), long_std=(0.008, 0.009)), 0.08)]
+OF_CASE = [0, 1, 2, 1, 0, 2, 2]  # the set of each of the N cases
+
+
+def test_supervisor_mixing_sets_is_bit_identical_compiled_and_per_set():
+    per = [MIXED_SETS[s] for s in OF_CASE]
+    args = ([p for p, _, _ in per], [t for _, t, _ in per], [c for _, _, c in per])
+    mixed = _drive(TlacSupervisor(*args), CompiledTlacSupervisor(*args), _estimates, 3000)
+    assert mixed["tlac_long_mode"].max() == 1.0 and mixed["tlac_active"].max() == 1.0
+    for s, (params, thr, cut) in enumerate(MIXED_SETS):  # each set alone on its cases: the same numbers
+        idx = [i for i, k in enumerate(OF_CASE) if k == s]
+        alone = _drive(TlacSupervisor(params, thr, cut), CompiledTlacSupervisor(params, thr, cut),
+                       lambda k, idx=idx: {n: v[idx] for n, v in _estimates(k).items()}, 3000)
+        for name in TlacSupervisor.outputs:
+            assert np.array_equal(np.asarray(alone[name], float), np.asarray(mixed[name], float)[idx]), (s, name)
