@@ -15,7 +15,9 @@ its mean or std exceeds its threshold, the long mode holds P_sp at most at p_lim
 below ``long_hysteresis`` x threshold, and multiplies the pitch PI gains by ``long_pitch_gain``.
 
 The law and the statistics are shared by the online stage and the offline replay
-(:mod:`tlac_core.analysis.replay`), so both compute the same detector.
+(:mod:`tlac_core.analysis.replay`), so both compute the same detector. The stage takes its
+parameters, thresholds and cut-off per case (:class:`CaseParameters`), so one batch may mix
+parameter sets (a batched sweep) with each case's numbers those of a batch of its own set.
 """
 
 from __future__ import annotations
@@ -32,9 +34,8 @@ from tlac_core.schema import ConfigError, Params, param
 from tlac_core.turbine.sensors import Channel
 
 __all__ = ["TlacParams", "PRESETS", "preset", "preset_of", "ThresholdTable", "TlacSupervisor", "CaseParameters",
-           "psp_law",
-           "combine_setpoints", "long_mode_update",
-           "hold_long", "upper_bounds", "SUPERVISOR_CHANNELS", "FILTER_DAMPING"]
+           "psp_law", "combine_setpoints", "long_mode_update", "hold_long", "upper_bounds", "SUPERVISOR_CHANNELS",
+           "FILTER_DAMPING"]
 
 #: Damping of the supervisor's estimate filters (the paper: 0.7).
 FILTER_DAMPING = 0.7

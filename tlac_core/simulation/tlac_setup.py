@@ -22,7 +22,8 @@ class TlacSetup(Setup):
     """A :class:`Setup` whose stages are estimator -> TLAC supervisor -> baseline controller.
 
     ``thresholds`` and the resolved filter ``cutoff`` [Hz] come from baseline runs (see
-    tlac_core.workflow); the derating strategy is the supervisor's.
+    tlac_core.workflow); the derating strategy is the supervisor's. TLAC setups that differ only in
+    the supervisor share :attr:`batch_key`: a batch mixes them (:meth:`batch_stages`).
     """
 
     tlac: TlacParams = field(default_factory=TlacParams)

@@ -116,3 +116,12 @@ def test_lowpass_of_the_supervisor_at_its_cutoff():
     """-3.01 dB at the cut-off for damping 0.7071, 1/(2 * 0.7) = -2.92 dB for the supervisor's 0.7."""
     f = filters.lowpass2(0.09, 0.7, 0.05)
     assert 20 * math.log10(abs(f.response(0.09, 0.05))) == pytest.approx(20 * math.log10(1 / 1.4), abs=1e-9)
+
+
+def test_per_case_parameters_need_one_per_case():
+    sup = TlacSupervisor([TlacParams(), TlacParams(t_bs=30.0)], _table(), 0.2)
+    sig = {"est_u_eff": np.full(3, 12.0), "est_delta_v": np.zeros(3), "est_delta_h": np.zeros(3)}
+    with pytest.raises(ConfigError, match="params: got 2; allowed: one for all cases or one per case"):
+        sup.reset(sig, 0.05)
+    with pytest.raises(ConfigError, match="cutoff"):
+        TlacSupervisor(TlacParams(), _table(), [0.1, None])
