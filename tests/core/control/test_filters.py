@@ -64,3 +64,16 @@ def test_running_window_equals_numpy_at_every_step():
     off_mean, off_std = filters.window_statistics(x.T, 600)
     np.testing.assert_allclose(off_mean[:, -1], mean, atol=1e-13)
     np.testing.assert_allclose(off_std[:, 100], x[:101].std(axis=0), atol=1e-12)
+
+
+def test_running_windows_per_case_lengths_equal_numpy_over_each_window():
+    rng = np.random.default_rng(4)
+    lengths = np.array([3, 600, 250, 600, 1])
+    x = rng.normal(0.02, 0.01, (1500, lengths.size))
+    w = filters.RunningWindows(lengths, lengths.size)
+    for k in range(x.shape[0]):
+        mean, std = w.step(x[k])
+        for c, n in enumerate(lengths):
+            seg = x[max(0, k - n + 1): k + 1, c]
+            assert abs(mean[c] - seg.mean()) <= 1e-14 and abs(std[c] - seg.std()) <= 1e-12, (k, c)
+        np.testing.assert_array_equal(w.full, k + 1 >= lengths)
