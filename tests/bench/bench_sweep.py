@@ -11,6 +11,7 @@ Figures: wall time of each path, turbine-seconds per wall-second, the ratio sepa
 peak memory. Target: batched <= 60 s (issue 13). Scaled figure under load: ``BENCH_SWEEP_CASES``
 (reference cases kept, spread over the set) and ``BENCH_SWEEP_DURATION`` [s] (each case's
 duration, transient a fifth of it) shrink the run; the output says when it is scaled.
+``BENCH_SWEEP_ORDER=separate-first`` times the previous path first (the load drifts).
 """
 
 from __future__ import annotations
@@ -81,23 +82,26 @@ def main() -> dict:
               f"{cutoff:.3f} Hz)", flush=True)
 
         stores = {"batched": Store(tmp / "batched"), "separate": Store(tmp / "separate")}
-        t0 = time.perf_counter()
-        with make_executor("process", None) as ex:
-            summary = run_case_sets([(s, cases) for s in setups], stores["batched"], executor=ex, cache_dir=cache)
-        out["batched_wall_s"] = batched = time.perf_counter() - t0
+        order = ("separate", "batched") if os.environ.get("BENCH_SWEEP_ORDER") == "separate-first" else (
+            "batched", "separate")
+        keys, summary = [], None
+        for path in order:  # the load on a shared machine drifts: BENCH_SWEEP_ORDER swaps the paths
+            t0 = time.perf_counter()
+            with make_executor("process", None) as ex:
+                if path == "batched":
+                    summary = run_case_sets([(s, cases) for s in setups], stores[path], executor=ex, cache_dir=cache)
+                else:
+                    for s in setups:
+                        keys += run_cases(cases, s, stores[path], executor=ex, cache_dir=cache).keys
+            out[f"{path}_wall_s"] = wall = time.perf_counter() - t0
+            print(f"{path:8s} ({'one run over set x case' if path == 'batched' else 'one run per set, previous'}): "
+                  f"{wall:6.1f} s wall, {sim_s / wall:6.0f} turbine-s per wall-s, load average "
+                  f"{os.getloadavg()[0]:.1f}", flush=True)
         assert summary.computed == len(GRID) * len(cases)
-        print(f"batched sweep (one run over set x case): {batched:6.1f} s wall, {sim_s / batched:6.0f} turbine-s "
-              f"per wall-s (target <= {TARGET_S:g} s on the full set)", flush=True)
-
-        t0 = time.perf_counter()
-        keys = []
-        with make_executor("process", None) as ex:
-            for s in setups:
-                keys += run_cases(cases, s, stores["separate"], executor=ex, cache_dir=cache).keys
-        out["separate_wall_s"] = separate = time.perf_counter() - t0
+        batched, separate = out["batched_wall_s"], out["separate_wall_s"]
         out["ratio_separate_over_batched"] = separate / batched
-        print(f"{len(GRID)} separate runs (previous path):   {separate:6.1f} s wall, {sim_s / separate:6.0f} "
-              f"turbine-s per wall-s; batched is {separate / batched:4.2f}x faster", flush=True)
+        print(f"batched is {separate / batched:4.2f}x the separate runs' speed (target: batched <= {TARGET_S:g} s "
+              "on the full set)", flush=True)
 
         assert keys == summary.keys
         for key in keys:  # the same entries, bit for bit
