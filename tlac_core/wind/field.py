@@ -122,8 +122,7 @@ class WindField:
         nx, ny, nz = box.nx, box.ny, box.nz
         # node-major copy with one extra x-plane (a copy of plane 0): the x+1 corner of any plane
         # is then a constant offset, and the periodic wrap needs only ix mod nx
-        # np.empty, not np.zeros: numpy advises huge pages for it (calloc does not get them), a
-        # third of the page-fault time for the ~1 GB of a worker's batch; _set_box fills every node
+        # np.empty: _set_box writes every node
         self._nodes = np.empty((nb, nx + 1, ny, nz, 3), dtype=np.float32)
         for b in range(nb):
             self._set_box(b, boxes[b])
