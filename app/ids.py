@@ -94,7 +94,7 @@ VIEWS = {
     "separation": ("separation-scatter", "separability"),
     "closed-loop": ("closed-loop-timeseries", "replay-timeseries"),
     "exceedance": ("exceedance", "load-change"),
-    "energy": ("energy",),
+    "energy": ("energy-wind", "energy"),
     "history": ("tradeoff", "compare-runs"),
     "compare": ("compare-exceedance", "compare-energy", "compare-dels", "compare-timeseries"),
 }

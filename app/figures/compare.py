@@ -133,9 +133,11 @@ def compare_exceedance(baseline: Mapping[str, Any], overlays: Sequence[Overlay],
     return FigureData(fig, pd.concat(frames, ignore_index=True), caption)
 
 
-def compare_energy(overlays: Sequence[Overlay]) -> FigureData:
-    """Energy loss [%] of A and B against the baseline per wind speed, one panel per DLC (NTM,
-    ETM); the baseline is the 0 % line (the losses are measured against it).
+def compare_energy(overlays: Sequence[Overlay],
+                   title: str = "Energy loss per wind speed: A and B against the baseline") -> FigureData:
+    """Energy loss [%] of A and B (or of one set, the Energy tab's chart) against the baseline
+    per wind speed, one panel per DLC (NTM, ETM); the baseline is the 0 % line (the losses are
+    measured against it).
 
     Overlay values: analysis.energy.EnergyLoss. Data: ``role``, ``set``, ``dlc``, ``model``,
     ``wind_speed_mps``, ``n_cases``, ``energy_baseline_MWh``, ``energy_tlac_MWh``, ``loss_MWh``,
@@ -171,8 +173,7 @@ def compare_energy(overlays: Sequence[Overlay]) -> FigureData:
     fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name="baseline (the 0 % reference)",
                              legendgroup="baseline", line=dict(color=SET_STYLE["baseline"]["color"], dash="dot")),
                   row=1, col=1)
-    apply(fig, "Energy loss per wind speed: A and B against the baseline", height=440, panel_titles=True,
-          legend_rows=2)
+    apply(fig, title, height=440, panel_titles=True, legend_rows=2)
     caption = ("Energy lost against the baseline over the post-transient time of the cases at each wind speed, "
                "in % of the baseline's energy (positive: energy lost); the dotted line is the baseline itself.")
     return FigureData(fig, pd.concat(frames, ignore_index=True), caption)

@@ -8,8 +8,9 @@ from dash import Input, html
 
 from app.figures import FigureData, energy_tables
 from app.figures.common import empty_figure
+from app.figures.compare import Overlay, compare_energy
 from app.ids import VIEWS, Ids
-from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
+from app.views.common import ViewState, display, figure_card, figure_outputs, make_state, set_name
 
 __all__ = ["layout", "figures", "update", "register"]
 
@@ -17,18 +18,28 @@ VIEW = "energy"
 
 
 def layout(svc) -> html.Div:
-    return html.Div(className="view", children=[figure_card("energy", "Energy loss of TLAC")])
+    return html.Div(className="view", children=[figure_card("energy-wind", "Energy loss per wind speed"),
+                                                figure_card("energy", "Energy loss of TLAC")])
+
+
+def _not_run() -> FigureData:
+    return FigureData(empty_figure("no closed-loop run of these parameters yet: press Run"), pd.DataFrame(),
+                      "The energy loss needs the closed-loop TLAC runs; the preview above gives the replay's "
+                      "estimate meanwhile.")
 
 
 def figures(svc, state: ViewState) -> dict:
     def tables():
         ev = svc.energy(state.params, state.thresholds)
+        return _not_run() if ev is None else energy_tables(ev.loss, ev.aep, ev.events)
+
+    def by_wind_speed():
+        ev = svc.energy(state.params, state.thresholds)
         if ev is None:
-            return FigureData(empty_figure("no closed-loop run of these parameters yet: press Run"), pd.DataFrame(),
-                              "The energy loss needs the closed-loop TLAC runs; the preview above gives the replay's "
-                              "estimate meanwhile.")
-        return energy_tables(ev.loss, ev.aep, ev.events)
-    return {"energy": tables}
+            return _not_run()
+        name = f"TLAC · {set_name(svc, state)}"
+        return compare_energy([Overlay("A", name, ev.loss)], title="Energy loss of TLAC per wind speed")
+    return {"energy-wind": by_wind_speed, "energy": tables}
 
 
 def update(svc, active, baseline_state, params_data) -> list:

@@ -49,7 +49,7 @@ def _data(page: Page, figure: str, js: str = "g.data"):
 #: captions of app.views.common.guarded's placeholders: the figure's build raised (or found no baseline)
 ERROR_CAPTIONS = ("This figure failed", "Cannot show this figure", "The view opens when")
 #: figures that have data only once closed-loop runs exist (before: a "press Run" placeholder)
-NEEDS_RUN = frozenset({"load-change", "energy", "tradeoff", "compare-runs", *ids.VIEWS["compare"]})
+NEEDS_RUN = frozenset({"load-change", "energy", "energy-wind", "tradeoff", "compare-runs", *ids.VIEWS["compare"]})
 #: true when the figure has a trace with points (or a table with cells)
 #: (arrays may arrive base64-encoded: {dtype, bdata})
 _HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "

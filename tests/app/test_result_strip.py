@@ -229,6 +229,18 @@ def test_the_closed_loop_exceedance_energy_and_history_views_render_the_runs(act
     assert list(table.cells.values[5]) == pytest.approx(list(ev.compare["change_percent"]))
     en = _check_view(energy.update(svc, "energy", READY, data), ids.VIEWS["energy"])
     assert "energy" in en
+    # the loss per wind speed drawn is energy_loss of the stored runs, computed here on its own
+    from tlac_core.analysis.energy import energy_loss
+
+    cl_runs = svc.closed_loop(params, "in-sample")
+    expected = energy_loss(cl_runs.baseline, cl_runs.tlac).by_wind_speed
+    for trace in en["energy-wind"][0].data:
+        if trace.name and trace.name.startswith("TLAC"):
+            model = "NTM" if trace.xaxis in (None, "x") else "ETM"
+            rows = expected[expected["model"] == model].sort_values("wind_speed")
+            assert list(trace.x) == pytest.approx(list(rows["wind_speed"]))
+            assert list(trace.y) == pytest.approx(list(rows["loss_percent"]))
+    assert any(t.name and t.name.startswith(f"TLAC · {name}") for t in en["energy-wind"][0].data)
     first, second = svc.run_order()[-2:]
     hi = _check_view(history.update(svc, "history", READY, first, second), ids.VIEWS["history"])
     assert set(hi) == {"tradeoff", "compare-runs"}
