@@ -22,6 +22,10 @@ class Ids(StrEnum):
     CANCEL_ACK = "cancel-ack"
     STORE_VERSION = "store-version"  #: changes when any job of the app finishes (the store grew)
     JOB_POLL = "job-poll"
+    URL_IN = "url-in"  #: the page URL as read (a link's parameters, back/forward)
+    URL_OUT = "url-out"  #: the page URL as written (the panel's last valid set)
+    URL_RESTORED = "url-restored"  #: True once this page has read its URL (before, nothing is written)
+    URL_MESSAGE = "url-message"  #: what a link asked for that was refused
     DOWNLOAD = "download"
     TOML_DOWNLOAD = "toml-download"
     # control panel
@@ -48,6 +52,7 @@ class Ids(StrEnum):
     RUN_MESSAGE = "run-message"
     JOB_OUTCOME = "job-outcome"
     JOB_WATCH = "job-watch"
+    JOB_END = "job-end"  #: the end of this page's job when its result did not reach the page (reloaded)
     EXPORT_MESSAGE = "export-message"
     FIRST_USE = "first-use"
     # views

@@ -7,7 +7,9 @@ comes from a small JSON record per job, written atomically under ``<jobs dir>/st
 ``state``      queued -> running -> done | failed | cancelled | timeout
 ``pid``        the worker's process id and ``pid_started`` its creation time (PID reuse check)
 ``heartbeat``  refreshed every second by a thread of the worker
-``done/total`` cases finished / in all (the same numbers the progress bar shows)
+``done/total`` cases finished / in all (the same numbers the progress bar shows); fractions of
+               cases come from inside the simulation (the runner's per-step reports)
+``first_progress`` [time, done] of the first report (the page's ETA is measured from it)
 
 Why: a worker killed mid-run (OOM, ``kill -9``) writes nothing, and Dash shows that exactly
 like a cancel (no update). :meth:`JobRecords.check`, polled by the page, sees a "running" job
@@ -337,19 +339,27 @@ class _Heartbeat(threading.Thread):
     """Keeps the record's heartbeat and enforces the wall-clock limit between progress reports:
     at ``deadline`` it signals the main thread (SIGALRM, see run_job), so a job that has not
     reported yet (e.g. pool workers still compiling numba kernels on a cold cache) stops with its
-    timeout instead of running on until the page's watchdog kills it without a result."""
+    timeout instead of running on until the page's watchdog kills it without a result. It signals
+    the same way when the record says Cancel was pressed (``cancelled`` set): a page reloaded
+    mid-run cancels through the record only (Dash's own cancel is bound to the page that started
+    the job), and the work may be between progress reports (preparing the supervisor)."""
 
     def __init__(self, records: JobRecords, job_id: str, interval: float = 1.0, deadline: float | None = None):
         super().__init__(daemon=True, name=f"tlac-job-heartbeat-{job_id[:8]}")
         self.records, self.job_id, self.interval = records, job_id, interval
-        self.deadline, self.fired = deadline, False
+        self.deadline, self.fired, self.cancelled = deadline, False, False
         self.stop_event = threading.Event()
 
     def run(self) -> None:
         while not self.stop_event.wait(self.interval):
+            rec = None
             with contextlib.suppress(OSError):
-                self.records.update(self.job_id, heartbeat=_now())
-            if self.deadline is not None and not self.fired and _now() > self.deadline:
+                rec = self.records.update(self.job_id, heartbeat=_now())
+            if self.deadline is None or self.fired:
+                continue
+            if rec is not None and rec.get("cancel_requested"):
+                self.cancelled = True
+            if self.cancelled or _now() > self.deadline:
                 self.fired = True
                 with contextlib.suppress(OSError, ValueError):
                     signal.pthread_kill(threading.main_thread().ident, signal.SIGALRM)
@@ -374,15 +384,18 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
     limit = float(rec.get("timeout_s") or records.timeout_s)
     in_main = threading.current_thread() is threading.main_thread()
     previous = None
-    if in_main:  # the heartbeat's SIGALRM at the deadline raises JobTimeout wherever the work is
+    beat = _Heartbeat(records, job_id, deadline=t0 + limit if in_main else None)
+    if in_main:  # the heartbeat's SIGALRM (deadline, cancel) raises wherever the work is
 
         def on_alarm(_signum, _frame):
+            if beat.cancelled:
+                raise JobCancelled()
             raise JobTimeout(f"stopped: the wall-clock limit of {limit:.0f} s was reached "
                              "before the job reported progress")
         previous = signal.signal(signal.SIGALRM, on_alarm)
-    beat = _Heartbeat(records, job_id, deadline=t0 + limit if in_main else None)
     beat.start()
     last = [0.0]
+    first: list = []
 
     def progress(done: float, total: int) -> None:
         now = _now()
@@ -392,7 +405,9 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
         if now - last[0] < report_every_s and done < total:
             return
         last[0] = now
-        rec = records.update(job_id, done=float(done), total=int(total), heartbeat=now)
+        if not first:
+            first.extend([now, float(done)])
+        rec = records.update(job_id, done=float(done), total=int(total), heartbeat=now, first_progress=first)
         if rec is not None and rec.get("cancel_requested"):
             raise JobCancelled()
         if set_progress is not None:

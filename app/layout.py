@@ -8,7 +8,7 @@ from dash import dcc, html
 
 from app.ids import Ids
 from app.services import check_params, default_values, params_digest
-from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation
+from app.views import closed_loop, energy, estimation, exceedance, history, panel, preview, run, separation, url_state
 
 __all__ = ["shell", "TABS"]
 
@@ -28,7 +28,8 @@ def _stores(actx, ready: bool, missing: int, total: int) -> list:
     return [
         dcc.Store(id=Ids.PARAMS, data={"values": values, "digest": params_digest(check_params(values).params)}),
         dcc.Store(id=Ids.BASELINE, data={"ready": ready, "missing": missing, "total": total}),
-        dcc.Store(id=Ids.JOB_REQUEST),
+        dcc.Store(id=Ids.JOB_REQUEST, storage_type="session"),  # a reloaded page reattaches to its job
+        *url_state.layout(),
         dcc.Store(id=Ids.JOB_RESULT),
         dcc.Store(id=Ids.CANCEL_ACK),
         dcc.Store(id=Ids.STORE_VERSION, data=actx.records.store_version()),

@@ -248,12 +248,10 @@ class Services(HistoryMixin):
         return self.baseline_status()[0] == 0
 
     def _batch_size(self, workers: int) -> int:
-        """Cases per task of a job: the runner's default in the job's own process (its progress
-        moves per time step); on a pool about three batches per worker, so the progress bar
-        moves before the first worker is done (a pool reports only finished batches)."""
-        if workers <= 1:
-            return DEFAULT_BATCH
-        return max(1, min(DEFAULT_BATCH, -(-len(self.cases) // (3 * workers))))
+        """Cases per task of a job: the runner's default, as ``tlac simulate`` (the tasks report
+        their time steps, so the bar moves within a batch), or fewer so that a small set still
+        keeps every worker busy (batching does not change the numbers)."""
+        return max(1, min(DEFAULT_BATCH, -(-len(self.cases) // max(workers, 1))))
 
     def build_baseline(self, progress: Callable[[float, int], None] | None = None, workers: int = 1) -> dict:
         """Run the missing baseline cases of the threshold set, then of the case set (first use);

@@ -99,9 +99,10 @@ def register_all(app, ctx: AppContext) -> None:
         result,
         run,
         separation,
+        url_state,
     )
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, exceedance, energy, history,
-                   exports):
+                   exports, url_state):
         module.register(app, ctx)

@@ -131,6 +131,7 @@ def layout(values: Mapping | None = None, upload_max_bytes: int = 64 * 1024, thr
         presets,
         *groups,
         html.Div(id=Ids.PANEL_MESSAGE, className="panel-message", role="status"),
+        html.Div(id=Ids.URL_MESSAGE, className="url-message", role="alert"),  # app.views.url_state
         html.Div(className="panel-actions", children=[
             html.Button("Reset to defaults", id=Ids.RESET, n_clicks=0, className="secondary"),
             html.Button("Download TOML", id=Ids.TOML_BUTTON, n_clicks=0, className="secondary",

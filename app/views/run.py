@@ -25,7 +25,8 @@ from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, 
 from app.views import context_for, result
 from app.views.panel import panel_check
 
-__all__ = ["layout", "first_use_banner", "request_job", "job_body", "job_error", "cancel_job", "watch_jobs", "register"]
+__all__ = ["layout", "first_use_banner", "request_job", "job_body", "job_error", "cancel_job", "watch_jobs", "run_bar",
+           "progress_text", "register"]
 
 
 def layout() -> html.Div:
@@ -43,6 +44,7 @@ def layout() -> html.Div:
         html.Div(id=Ids.RUN_MESSAGE, className="run-message", role="alert"),
         html.Div(id=Ids.JOB_OUTCOME, className="job-outcome", role="alert"),
         html.Div(id=Ids.JOB_WATCH, className="job-watch", role="status"),
+        html.Div(id=Ids.JOB_END, className="job-end", role="status"),
     ])
 
 
@@ -190,10 +192,58 @@ def watch_jobs(actx, request: Mapping | None, baseline_state: Mapping | None, ve
     return [lines, baseline_out, version_out]
 
 
-def _job_entry(set_progress, request):
+def _duration(s: float) -> str:
+    return f"{s:.0f} s" if s < 120 else f"{s / 60:.1f} min"
+
+
+def progress_text(rec: Mapping, case_duration: float | None, now: float | None = None) -> str:
+    """The run bar's line for a running job: cases done, turbine time simulated, elapsed time and
+    the ETA (from the rate since the job's first report; none before a tenth of a case)."""
+    now = time.time() if now is None else now
+    done, total = float(rec.get("done") or 0.0), int(rec.get("total") or 0)
+    if not total:
+        return "starting (the worker processes load the model)"
+    parts = [f"{done:.1f} / {total} cases"]
+    if case_duration:
+        parts.append(f"{done * case_duration:,.0f} s simulated")
+    parts.append(f"{_duration(now - float(rec.get('started') or now))} elapsed")
+    t0, d0 = (rec.get("first_progress") or [None, None])[:2]
+    if t0 is not None and done - d0 >= 0.1 and done < total:
+        parts.append(f"ETA {_duration((total - done) * (now - t0) / (done - d0))}")
+    return " · ".join(parts)
+
+
+def run_bar(actx, request: Mapping | None, result: Mapping | None) -> list:
+    """[progress value, progress max, progress label, Run disabled, Cancel disabled, end line] of
+    the job this page started (``request``, kept in the tab's session storage, so a reloaded
+    page shows it too and can cancel it); the end line announces a job whose result did not
+    reach this page (it was reloaded while the job ran)."""
+    rec = actx.records.check(request["job"]) if request and request.get("job") else None
+    if rec is None:
+        return ["0", "1", "", False, True, ""]
+    state, total = rec.get("state"), max(int(rec.get("total") or 0), 1)
+    if state in ("queued", "running"):
+        durations = {c.duration for c in actx.svc.cases} if rec.get("kind") == "closed_loop" else set()
+        text = progress_text(rec, durations.pop() if len(durations) == 1 else None)
+        return [f"{float(rec.get('done') or 0.0):.2f}", str(total), text, True, False, ""]
+    end = ""
+    if (result or {}).get("job") != rec.get("id"):
+        what = "Baseline runs built" if rec.get("kind") == "baseline" else "Closed loop done"
+        took = _duration(float(rec.get("finished") or 0) - float(rec.get("started") or rec.get("finished") or 0))
+        res = rec.get("result") or {}
+        end = {"done": html.Span(f"{what} (the job this page started): {res.get('computed', 0)} case(s) simulated, "
+                                 f"{res.get('from_store', 0)} from the store, in {took}.", className="status-ok"),
+               "cancelled": html.Span("The job this page started was cancelled; finished cases are kept.",
+                                      className="status-muted")}.get(state, "")
+    value = f"{float(rec.get('done') or 0.0):.2f}"
+    return [value, str(total), f"{state}: {float(rec.get('done') or 0.0):.1f} / {total} cases", False, True, end]
+
+
+def _job_entry(request):
     """Module-level background function: finds its app by the uid in the request (so that
-    equal functions of several apps in one process never cross)."""
-    return job_body(context_for((request or {}).get("app")), set_progress, request or {})
+    equal functions of several apps in one process never cross). Progress goes to the job
+    record only (drawn by run_bar)."""
+    return job_body(context_for((request or {}).get("app")), None, request or {})
 
 
 # ----------------------------------------------------------------------------- wiring
@@ -205,13 +255,18 @@ def register(app, actx) -> None:
     def _request(_n, baseline_state, values, id_list, cutoff_mode, current, thresholds):
         return request_job(actx, ctx.triggered_id, values, id_list, cutoff_mode, baseline_state, current, thresholds)
 
+    @app.callback(Output(Ids.PROGRESS, "value"), Output(Ids.PROGRESS, "max"), Output(Ids.PROGRESS_LABEL, "children"),
+                  Output(Ids.RUN, "disabled"), Output(Ids.CANCEL, "disabled"), Output(Ids.JOB_END, "children"),
+                  Input(Ids.JOB_POLL, "n_intervals"), Input(Ids.JOB_REQUEST, "data"), State(Ids.JOB_RESULT, "data"))
+    def _run_bar(_n, request, result):
+        return run_bar(actx, request, result)
+
     app.callback(
         Output(Ids.JOB_RESULT, "data"), Output(Ids.JOB_OUTCOME, "children"),
         Input(Ids.JOB_REQUEST, "data"),
+        # the run bar (progress, Run/Cancel enabled) is drawn by _run_bar from the job record,
+        # the same for this page and for a reloaded one
         background=True, interval=500, prevent_initial_call=True,
-        progress=[Output(Ids.PROGRESS, "value"), Output(Ids.PROGRESS, "max"), Output(Ids.PROGRESS_LABEL, "children")],
-        progress_default=["0", "1", ""],
-        running=[(Output(Ids.RUN, "disabled"), True, False), (Output(Ids.CANCEL, "disabled"), False, True)],
         cancel=[Input(Ids.CANCEL, "n_clicks")],
         on_error=job_error,
     )(_job_entry)

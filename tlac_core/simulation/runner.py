@@ -7,12 +7,21 @@ each finished case into the store (idempotent: a task executed twice stores one 
 
 The store is passed in (any object with ``key_for``, ``get``, ``put``; see tlac_core.store), so
 this layer never imports it.
+
+Progress on an executor: each task writes its batch's time-step progress into a small file of a
+private temporary directory (at most every :data:`TASK_REPORT_S`), and the parent, while it waits
+for the batch it stores next, adds the running batches' fractions to the finished cases (every
+:data:`POLL_S`). A task on another host (Dask) cannot reach that directory: it reports nothing
+and the progress moves per finished batch, as before.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 import math
 import os
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
@@ -38,6 +47,42 @@ DEFAULT_BATCH = 18
 #: progress callback (cases done, cases in all); raising from it stops the run
 CaseProgress = Callable[[float, int], None]
 
+#: a task rewrites its progress file at most this often [s]
+TASK_REPORT_S = 0.5
+#: the parent reads the progress files this often while a batch runs [s]
+POLL_S = 0.5
+
+
+class _FileProgress:
+    """Engine progress ``(steps done, steps)`` written as ``"done steps"`` into ``path`` (atomic
+    rename, throttled); the first failure to write ends the reporting, never the task."""
+
+    def __init__(self, path: str, every_s: float = TASK_REPORT_S):
+        self.path, self.every_s, self.last, self.broken = path, every_s, -math.inf, False
+
+    def __call__(self, k: int, n: int) -> None:
+        now = time.monotonic()
+        if self.broken or (now - self.last < self.every_s and k < n):
+            return
+        self.last = now
+        tmp = f"{self.path}.{os.getpid()}.tmp"
+        try:
+            with open(tmp, "w", encoding="ascii") as fh:
+                fh.write(f"{int(k)} {int(n)}")
+            os.replace(tmp, self.path)
+        except OSError:
+            self.broken = True
+
+
+def _read_fraction(path: str) -> float:
+    """The fraction of its steps a task has reported in ``path`` (0 before its first report)."""
+    try:
+        with open(path, encoding="ascii") as fh:
+            k, n = (int(v) for v in fh.read().split())
+    except (OSError, ValueError):
+        return 0.0
+    return min(max(k / n, 0.0), 1.0) if n > 0 else 0.0
+
 
 def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike | None = None,
               progress: Callable[[int, int], None] | None = None) -> SimulationResult:
@@ -55,10 +100,12 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
     return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress)
 
 
-def _batch_task(setup: Setup, cases: list[Case], cache_dir: str) -> tuple[list[dict[str, np.ndarray]], dict, float]:
-    """Executor task: run one batch, return per-case arrays, units and the wall time."""
+def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,
+                progress_file: str | None = None) -> tuple[list[dict[str, np.ndarray]], dict, float]:
+    """Executor task: run one batch, return per-case arrays, units and the wall time; with
+    ``progress_file`` its step progress goes there (see the module docstring)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
-    res = run_batch(setup, cases, cache_dir)
+    res = run_batch(setup, cases, cache_dir, _FileProgress(progress_file) if progress_file else None)
     per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
     units = {k: list(v) for k, v in res.units.items()}
     return per_case, units, res.wall_time
@@ -145,11 +192,42 @@ def run_cases(
     done_before = total - len(missing)
     if progress is not None:
         progress(done_before, total)
+    with contextlib.ExitStack() as stack:
+        report_dir = None
+        if executor is not None and progress is not None and batches:
+            report_dir = stack.enter_context(tempfile.TemporaryDirectory(prefix="tlac-progress-",
+                                                                         ignore_cleanup_errors=True))
+        files = [None if report_dir is None else os.path.join(report_dir, f"batch-{n_b}")
+                 for n_b in range(len(batches))]
+        futures = None if executor is None else [
+            executor.submit(_batch_task, setup, [cases[i] for i in b], cache, files[n_b])
+            for n_b, b in enumerate(batches)]
+        simulated = _run_batches(setup, cases, batches, keys, store, cache, futures, files, done_before, total,
+                                 progress, remaining)
+    return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
+
+
+def _wait_reporting(futures: list, n_b: int, files: list, batches: list, done: int, total: int,
+                    progress: CaseProgress | None, remaining: Callable[[], float | None]):
+    """The result of ``futures[n_b]``; meanwhile the running batches' progress files are added
+    to ``done`` and reported every :data:`POLL_S` (``remaining()`` raises at the time limit)."""
+    future = futures[n_b]
+    if progress is None or files[n_b] is None:
+        return future.result(timeout=remaining())
+    while True:
+        left = remaining()
+        finished, _ = concurrent.futures.wait([future], timeout=POLL_S if left is None else min(POLL_S, left))
+        if finished:
+            return future.result()
+        partial = sum(len(b) * (1.0 if f.done() else _read_fraction(files[j]))
+                      for j, (b, f) in enumerate(zip(batches, futures, strict=True)) if j >= n_b)
+        progress(done + partial, total)
+
+
+def _run_batches(setup, cases, batches, keys, store, cache, futures, files, done_before, total, progress,
+                 remaining) -> float:
+    """Run (or wait for) ``batches`` in order, store every case, report; returns the simulated time [s]."""
     simulated = 0.0
-    if executor is None:
-        futures = None
-    else:
-        futures = [executor.submit(_batch_task, setup, [cases[i] for i in b], cache) for b in batches]
     done = done_before
     for n_b, b in enumerate(batches):
         if futures is None:
@@ -162,7 +240,7 @@ def run_cases(
             units = {k: list(v) for k, v in res.units.items()}
         else:
             try:
-                per_case, units, _ = futures[n_b].result(timeout=remaining())
+                per_case, units, _ = _wait_reporting(futures, n_b, files, batches, done, total, progress, remaining)
             except BaseException:
                 for f in futures[n_b:]:
                     f.cancel()
@@ -174,5 +252,5 @@ def run_cases(
         done += len(b)
         if progress is not None:
             progress(done, total)
-    return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
+    return simulated
 
