@@ -199,7 +199,8 @@ class JobRecords:
         progress = f", {r.get('done', 0):.0f}/{r.get('total', 0)} cases" if r.get("total") else ""
         limit = f"at most {self.max_jobs} job{'s' if self.max_jobs > 1 else ''} at a time"
         return (f"Not started: {what} is already running (started {age:.0f} s ago{progress}); this app runs "
-                f"{limit}. Wait for it to finish or cancel it.")
+                f"{limit}. Press Run again when it has finished (this message clears then); the page that "
+                "started it can cancel it.")
 
     def start(self, job_id: str) -> dict:
         """Mark the job running in this process (called by the worker)."""

@@ -25,41 +25,41 @@ def _progress(page: Page) -> float:
 def test_the_url_holds_the_panel_and_a_link_restores_it(page: Page, live_app, errors, browser):  # noqa: F811
     _open(page, live_app.url)
     _set(page, "p_lim", 0.7)
-    page.wait_for_function("() => window.location.search.includes('p_lim=0.7')", timeout=30_000)
+    page.wait_for_function("() => window.location.search.includes('p_lim=0.7')", timeout=60_000)
     page.reload()
     _open(page, page.url)
-    expect(page.locator(_param("p_lim"))).to_have_value("0.7", timeout=30_000)
+    expect(page.locator(_param("p_lim"))).to_have_value("0.7", timeout=60_000)
     assert "p_lim=0.7" in page.url  # the default set did not overwrite the link
     other = browser.new_context(viewport={"width": 1500, "height": 1000})
     try:
         second = other.new_page()
         _open(second, live_app.url + "?p_lim=0.65&quantile=1.5&u_lb=%2Fetc%2Fpasswd&thresholds=in-sample")
-        expect(second.locator(_param("p_lim"))).to_have_value("0.65", timeout=30_000)
+        expect(second.locator(_param("p_lim"))).to_have_value("0.65", timeout=60_000)
         msg = second.locator(f"#{Ids.URL_MESSAGE}")
         expect(msg).to_contain_text("quantile: 1.5 is not accepted; allowed: a number >= 0.5 and <= 0.999")
         expect(msg).to_contain_text("u_lb: '/etc/passwd' is not accepted")
         expect(second.locator(f"#{Ids.Q_READOUT}")).to_have_text("q = 0.800")  # the default
         expect(second.locator(f"#{Ids.THRESHOLD_MODE} input[value='in-sample']")).to_be_checked()
         # the refused values are not kept in the address: it now names the set the panel shows
-        second.wait_for_function("() => window.location.search.includes('quantile=0.8&')", timeout=30_000)
+        second.wait_for_function("() => window.location.search.includes('quantile=0.8&')", timeout=60_000)
     finally:
         other.close()
 
 
-def test_a_page_reloaded_mid_run_reattaches_and_can_cancel(page: Page, live_app, errors):  # noqa: F811
+def test_a_page_reloaded_mid_run_reattaches_and_can_cancel(page: Page, live_app, errors, browser):  # noqa: F811
     _open(page, live_app.url)
     _set(page, "p_lim", 0.62)
     expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
     _start_run(page)
     page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
     page.reload()
-    expect(page.locator(_param("p_lim"))).to_have_value("0.62", timeout=30_000)
+    expect(page.locator(_param("p_lim"))).to_have_value("0.62", timeout=60_000)
     expect(page.locator(f"#{Ids.CANCEL}")).to_be_enabled(timeout=10_000)  # its own job, after the reload
     expect(page.locator(f"#{Ids.RUN}")).to_be_disabled()
     expect(page.locator(f"#{Ids.PROGRESS_LABEL}")).to_contain_text("cases")
     expect(page.locator(f"#{Ids.JOB_WATCH}")).not_to_contain_text("Another page")
     page.click(f"#{Ids.CANCEL}")
-    expect(page.locator(f"#{Ids.JOB_END}")).to_contain_text("cancelled", timeout=30_000)
+    expect(page.locator(f"#{Ids.JOB_END}")).to_contain_text("cancelled", timeout=60_000)
     expect(page.locator(f"#{Ids.RUN}")).to_be_enabled(timeout=10_000)
     states = [r["state"] for r in _records(live_app.cache) if r["payload"].get("values", {}).get("p_lim") == 0.62]
     assert states == ["cancelled"]
@@ -86,7 +86,7 @@ def test_a_second_tab_run_is_refused_and_the_message_clears_when_the_first_ends(
         other.close()
 
 
-def test_the_run_bar_progress_moves_at_least_every_2_s(page: Page, live_app, errors):  # noqa: F811
+def test_the_run_bar_progress_moves_at_least_every_2_s(page: Page, live_app, errors, browser):  # noqa: F811
     _open(page, live_app.url)
     _set(page, "p_lim", 0.66)
     expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")

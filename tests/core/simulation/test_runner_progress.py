@@ -37,5 +37,5 @@ def test_a_batch_on_an_executor_reports_its_steps_while_it_runs(tmp_path, monkey
     assert seen[-1] == (2, 2) and all(t == 2 for _, t in seen)
     assert all(b >= a for (a, _), (b, _) in zip(seen, seen[1:], strict=False))
     inside = [d for d, _ in seen if 0 < d < 2]
-    assert inside, f"no report while the batch ran: {seen}"
+    assert inside, f"no report while the batch ran: {seen[:3]} … {seen[-3:]}"
     assert any(d < 2 * 2 / 3 for d in inside) and any(d > 2 / 3 for d in inside)
