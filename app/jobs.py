@@ -45,8 +45,8 @@ from typing import Any
 
 import psutil
 
-__all__ = ["JobRecords", "JobRefused", "JobCancelled", "JobTimeout", "JobFailed", "make_manager", "jobs_dir",
-           "run_job", "ACTIVE", "TERMINAL"]
+__all__ = ["JobRecords", "JobRefused", "JobTaken", "JobCancelled", "JobTimeout", "JobFailed", "make_manager",
+           "jobs_dir", "run_job", "ACTIVE", "TERMINAL"]
 
 log = logging.getLogger("tlac.app.jobs")
 
@@ -70,6 +70,10 @@ KEEP_RECORDS_S = 7 * 86400.0
 
 class JobRefused(Exception):
     """A job was not started (another is running, or the input is invalid); the text says why."""
+
+
+class JobTaken(Exception):
+    """The job was started before (by an earlier call of the same request); nothing to do."""
 
 
 class JobCancelled(Exception):
@@ -203,14 +207,21 @@ class JobRecords:
                 "started it can cancel it.")
 
     def start(self, job_id: str) -> dict:
-        """Mark the job running in this process (called by the worker)."""
+        """Mark the queued job running in this process (called by the worker). Only a queued job
+        starts: a page reloaded mid-run gets its job request back from session storage, and Dash
+        calls the background callback with it again (JobTaken: that second call does nothing)."""
         pid = os.getpid()
-        rec = self.update(job_id, state="running", pid=pid, pid_started=_process_started(pid), host=self.host,
-                          started=_now(), heartbeat=_now())
-        if rec is None:
-            raise JobFailed(f"job {job_id[:8]} has no record")
-        if rec.get("state") != "running":
-            raise JobCancelled() if rec.get("state") == "cancelled" else JobFailed(rec.get("message") or "ended")
+        with self._locked():
+            rec = self.read(job_id)
+            if rec is None:
+                raise JobFailed(f"job {job_id[:8]} has no record")
+            if rec.get("state") == "cancelled":
+                raise JobCancelled()
+            if rec.get("state") != "queued":
+                raise JobTaken(f"job {job_id[:8]} is {rec.get('state')}")
+            rec.update(state="running", pid=pid, pid_started=_process_started(pid), host=self.host, started=_now(),
+                       heartbeat=_now())
+            self._write(rec)
         return rec
 
     def finish(self, job_id: str, state: str, message: str = "", **fields) -> dict | None:

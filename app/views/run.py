@@ -20,7 +20,7 @@ from dash.exceptions import PreventUpdate
 
 from app import ids
 from app.ids import Ids
-from app.jobs import JobFailed, JobRefused, run_job
+from app.jobs import JobFailed, JobRefused, JobTaken, run_job
 from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, values_of
 from app.views import context_for, result
 from app.views.panel import panel_check
@@ -119,9 +119,13 @@ def request_job(actx, trigger: str | None, values: Sequence, id_list: Sequence[M
 def job_body(actx, set_progress, request: Mapping) -> list:
     """The background job: [job-result, outcome line]. Runs in the worker process."""
     job_id = request.get("job")
+    if not job_id:  # the session store's first (empty) value
+        raise PreventUpdate
     rec = actx.records.read(job_id)
     if rec is None:
         raise JobFailed("the job has no record (the server's job directory was reset)")
+    if rec.get("state") != "queued":  # a reloaded page's restored request: its job runs or ran already
+        raise PreventUpdate
     workers = actx.settings.job_workers
     if rec.get("kind") == "baseline":
         def work(progress):
@@ -137,7 +141,10 @@ def job_body(actx, set_progress, request: Mapping) -> list:
         def work(progress):
             return actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
     t0 = time.time()
-    result = run_job(actx.records, job_id, work, set_progress)
+    try:
+        result = run_job(actx.records, job_id, work, set_progress)
+    except JobTaken:  # started by an earlier call of the same request (a reload raced the start)
+        raise PreventUpdate from None
     if result["state"] == "cancelled":
         return [result, "Cancelled: cases finished before the cancel are kept in the store."]
     what = "Baseline runs built" if rec.get("kind") == "baseline" else "Closed loop done"

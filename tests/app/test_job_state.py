@@ -73,3 +73,24 @@ def test_a_cancel_stops_a_job_between_progress_reports(tmp_path):
     assert time.perf_counter() - t0 < 4.0
     assert records.read(rec["id"])["state"] == "cancelled"
     time.sleep(1.5)  # no late alarm after the job ended
+
+
+def test_a_restored_job_request_never_starts_its_job_twice(actx):
+    """A reloaded page gets its job request back from session storage and Dash calls the
+    background callback with it again: that call must not run the job a second time."""
+    from dash.exceptions import PreventUpdate
+
+    from app.jobs import JobTaken
+
+    with pytest.raises(PreventUpdate):  # the session store's first, empty value
+        run.job_body(actx, None, {})
+    rec = actx.records.create("closed_loop")
+    actx.records.start(rec["id"])
+    with pytest.raises(JobTaken):
+        actx.records.start(rec["id"])
+    with pytest.raises(PreventUpdate):
+        run.job_body(actx, None, {"job": rec["id"], "kind": "closed_loop"})
+    actx.records.finish(rec["id"], "done", "", result={"computed": 8})
+    with pytest.raises(PreventUpdate):
+        run.job_body(actx, None, {"job": rec["id"], "kind": "closed_loop"})
+    assert actx.records.read(rec["id"])["state"] == "done"
