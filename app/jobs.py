@@ -9,7 +9,8 @@ comes from a small JSON record per job, written atomically under ``<jobs dir>/st
 ``heartbeat``  refreshed every second by a thread of the worker
 ``done/total`` cases finished / in all (the same numbers the progress bar shows); fractions of
                cases come from inside the simulation (the runner's per-step reports)
-``first_progress`` [time, done] of the first report (the page's ETA is measured from it)
+``first_progress`` [time, done] of the last report before the cases moved (the page's ETA is
+               measured from it: the workers' start-up is not taken for the simulation's rate)
 
 Why: a worker killed mid-run (OOM, ``kill -9``) writes nothing, and Dash shows that exactly
 like a cancel (no update). :meth:`JobRecords.check`, polled by the page, sees a "running" job
@@ -417,8 +418,8 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
         if now - last[0] < report_every_s and done < total:
             return
         last[0] = now
-        if not first:
-            first.extend([now, float(done)])
+        if not first or done <= first[1]:  # the last report before the cases moved: the ETA's origin
+            first[:] = [now, float(done)]
         rec = records.update(job_id, done=float(done), total=int(total), heartbeat=now, first_progress=first)
         if rec is not None and rec.get("cancel_requested"):
             raise JobCancelled()

@@ -58,6 +58,7 @@ def test_a_page_reloaded_mid_run_reattaches_and_can_cancel(page: Page, live_app,
     expect(page.locator(f"#{Ids.RUN}")).to_be_disabled()
     expect(page.locator(f"#{Ids.PROGRESS_LABEL}")).to_contain_text("cases")
     expect(page.locator(f"#{Ids.JOB_WATCH}")).not_to_contain_text("Another page")
+    expect(page.locator(f"#{Ids.JOB_OUTCOME}")).not_to_contain_text("failed")  # the restored request ran nothing
     page.click(f"#{Ids.CANCEL}")
     expect(page.locator(f"#{Ids.JOB_END}")).to_contain_text("cancelled", timeout=60_000)
     expect(page.locator(f"#{Ids.RUN}")).to_be_enabled(timeout=10_000)
