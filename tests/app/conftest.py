@@ -104,12 +104,13 @@ def start_app(cache: Path, set_file: Path, log: Path, *extra: str, timeout: floa
     port = free_port()
     env = {**os.environ, "BROWSER_PATH": CHROMIUM, "CHOREO_PROXY_SERVER": "http://127.0.0.1:9"}
     env.pop("TLAC_CACHE_DIR", None)
-    script = Path(sys.executable).with_name("tlac")
-    tlac = [str(script)] if script.exists() else [sys.executable, "-m", "tlac_core.cli"]
+    # this checkout's code (``python -m`` from its root), not whatever the ``tlac`` script of the
+    # environment was installed from (another worktree's, with an editable install)
+    tlac = [sys.executable, "-m", "tlac_core.cli"]
     cmd = [*tlac, "app", "--host", "127.0.0.1", "--port", str(port), "--cache-dir", str(cache),
            "--set", str(set_file), "--threshold-set", str(threshold_file_of(set_file)), *extra]
     out = open(log, "w")  # noqa: SIM115 - closed with the process
-    proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+    proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, cwd=Path(__file__).resolve().parents[2])
     url, deadline = f"http://127.0.0.1:{port}/", time.time() + timeout
     while True:
         try:
