@@ -133,7 +133,7 @@ class JobRecords:
         self.max_jobs = int(max_jobs)
         self.timeout_s = float(timeout_s)
         self.host = socket.gethostname()
-        self._lock = threading.Lock()
+        self._lock, self._lock_pid = threading.Lock(), os.getpid()
 
     # ------------------------------------------------------------------ files
     def _path(self, job_id: str) -> Path:
@@ -143,6 +143,11 @@ class JobRecords:
 
     @contextlib.contextmanager
     def _locked(self):
+        if self._lock_pid != os.getpid():
+            # a forked job process inherits this lock in whatever state a server thread (a page's
+            # poll) held it at the fork: held, it would block the job's start() forever (the job
+            # stays queued, the page waits for an outcome that never comes)
+            self._lock, self._lock_pid = threading.Lock(), os.getpid()
         with self._lock, open(self.root / ".lock", "a+") as fh:
             fcntl.flock(fh, fcntl.LOCK_EX)
             try:

@@ -94,3 +94,20 @@ def test_a_restored_job_request_never_starts_its_job_twice(actx):
     with pytest.raises(PreventUpdate):
         run.job_body(actx, None, {"job": rec["id"], "kind": "closed_loop"})
     assert actx.records.read(rec["id"])["state"] == "done"
+
+
+def test_a_forked_job_does_not_inherit_a_held_record_lock(tmp_path):
+    """A job process is forked from the server while a page's poll may hold the records' lock:
+    the child must still be able to start its job (else it stays queued for ever)."""
+    import multiprocessing
+
+    records = JobRecords(tmp_path / "status")
+    rec = records.create("closed_loop")
+    with records._locked():  # a server thread inside check() at the moment of the fork
+        proc = multiprocessing.get_context("fork").Process(target=records.start, args=(rec["id"],))
+        proc.start()
+    proc.join(10)
+    alive = proc.is_alive()
+    if alive:
+        proc.kill()
+    assert not alive and records.read(rec["id"])["state"] == "running"
