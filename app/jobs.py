@@ -7,7 +7,10 @@ comes from a small JSON record per job, written atomically under ``<jobs dir>/st
 ``state``      queued -> running -> done | failed | cancelled | timeout
 ``pid``        the worker's process id and ``pid_started`` its creation time (PID reuse check)
 ``heartbeat``  refreshed every second by a thread of the worker
-``done/total`` cases finished / in all (the same numbers the progress bar shows)
+``done/total`` cases finished / in all (the same numbers the progress bar shows); fractions of
+               cases come from inside the simulation (the runner's per-step reports)
+``first_progress`` [time, done] of the last report before the cases moved (the page's ETA is
+               measured from it: the workers' start-up is not taken for the simulation's rate)
 
 Why: a worker killed mid-run (OOM, ``kill -9``) writes nothing, and Dash shows that exactly
 like a cancel (no update). :meth:`JobRecords.check`, polled by the page, sees a "running" job
@@ -43,8 +46,8 @@ from typing import Any
 
 import psutil
 
-__all__ = ["JobRecords", "JobRefused", "JobCancelled", "JobTimeout", "JobFailed", "make_manager", "jobs_dir",
-           "run_job", "ACTIVE", "TERMINAL"]
+__all__ = ["JobRecords", "JobRefused", "JobTaken", "JobCancelled", "JobTimeout", "JobFailed", "make_manager",
+           "jobs_dir", "run_job", "ACTIVE", "TERMINAL"]
 
 log = logging.getLogger("tlac.app.jobs")
 
@@ -68,6 +71,10 @@ KEEP_RECORDS_S = 7 * 86400.0
 
 class JobRefused(Exception):
     """A job was not started (another is running, or the input is invalid); the text says why."""
+
+
+class JobTaken(Exception):
+    """The job was started before (by an earlier call of the same request); nothing to do."""
 
 
 class JobCancelled(Exception):
@@ -126,7 +133,7 @@ class JobRecords:
         self.max_jobs = int(max_jobs)
         self.timeout_s = float(timeout_s)
         self.host = socket.gethostname()
-        self._lock = threading.Lock()
+        self._lock, self._lock_pid = threading.Lock(), os.getpid()
 
     # ------------------------------------------------------------------ files
     def _path(self, job_id: str) -> Path:
@@ -136,6 +143,11 @@ class JobRecords:
 
     @contextlib.contextmanager
     def _locked(self):
+        if self._lock_pid != os.getpid():
+            # a forked job process inherits this lock in whatever state a server thread (a page's
+            # poll) held it at the fork: held, it would block the job's start() forever (the job
+            # stays queued, the page waits for an outcome that never comes)
+            self._lock, self._lock_pid = threading.Lock(), os.getpid()
         with self._lock, open(self.root / ".lock", "a+") as fh:
             fcntl.flock(fh, fcntl.LOCK_EX)
             try:
@@ -197,17 +209,25 @@ class JobRecords:
         progress = f", {r.get('done', 0):.0f}/{r.get('total', 0)} cases" if r.get("total") else ""
         limit = f"at most {self.max_jobs} job{'s' if self.max_jobs > 1 else ''} at a time"
         return (f"Not started: {what} is already running (started {age:.0f} s ago{progress}); this app runs "
-                f"{limit}. Wait for it to finish or cancel it.")
+                f"{limit}. Press Run again when it has finished (this message clears then); the page that "
+                "started it can cancel it.")
 
     def start(self, job_id: str) -> dict:
-        """Mark the job running in this process (called by the worker)."""
+        """Mark the queued job running in this process (called by the worker). Only a queued job
+        starts: a page reloaded mid-run gets its job request back from session storage, and Dash
+        calls the background callback with it again (JobTaken: that second call does nothing)."""
         pid = os.getpid()
-        rec = self.update(job_id, state="running", pid=pid, pid_started=_process_started(pid), host=self.host,
-                          started=_now(), heartbeat=_now())
-        if rec is None:
-            raise JobFailed(f"job {job_id[:8]} has no record")
-        if rec.get("state") != "running":
-            raise JobCancelled() if rec.get("state") == "cancelled" else JobFailed(rec.get("message") or "ended")
+        with self._locked():
+            rec = self.read(job_id)
+            if rec is None:
+                raise JobFailed(f"job {job_id[:8]} has no record")
+            if rec.get("state") == "cancelled":
+                raise JobCancelled()
+            if rec.get("state") != "queued":
+                raise JobTaken(f"job {job_id[:8]} is {rec.get('state')}")
+            rec.update(state="running", pid=pid, pid_started=_process_started(pid), host=self.host, started=_now(),
+                       heartbeat=_now())
+            self._write(rec)
         return rec
 
     def finish(self, job_id: str, state: str, message: str = "", **fields) -> dict | None:
@@ -337,19 +357,27 @@ class _Heartbeat(threading.Thread):
     """Keeps the record's heartbeat and enforces the wall-clock limit between progress reports:
     at ``deadline`` it signals the main thread (SIGALRM, see run_job), so a job that has not
     reported yet (e.g. pool workers still compiling numba kernels on a cold cache) stops with its
-    timeout instead of running on until the page's watchdog kills it without a result."""
+    timeout instead of running on until the page's watchdog kills it without a result. It signals
+    the same way when the record says Cancel was pressed (``cancelled`` set): a page reloaded
+    mid-run cancels through the record only (Dash's own cancel is bound to the page that started
+    the job), and the work may be between progress reports (preparing the supervisor)."""
 
     def __init__(self, records: JobRecords, job_id: str, interval: float = 1.0, deadline: float | None = None):
         super().__init__(daemon=True, name=f"tlac-job-heartbeat-{job_id[:8]}")
         self.records, self.job_id, self.interval = records, job_id, interval
-        self.deadline, self.fired = deadline, False
+        self.deadline, self.fired, self.cancelled = deadline, False, False
         self.stop_event = threading.Event()
 
     def run(self) -> None:
         while not self.stop_event.wait(self.interval):
+            rec = None
             with contextlib.suppress(OSError):
-                self.records.update(self.job_id, heartbeat=_now())
-            if self.deadline is not None and not self.fired and _now() > self.deadline:
+                rec = self.records.update(self.job_id, heartbeat=_now())
+            if self.deadline is None or self.fired:
+                continue
+            if rec is not None and rec.get("cancel_requested"):
+                self.cancelled = True
+            if self.cancelled or _now() > self.deadline:
                 self.fired = True
                 with contextlib.suppress(OSError, ValueError):
                     signal.pthread_kill(threading.main_thread().ident, signal.SIGALRM)
@@ -374,15 +402,18 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
     limit = float(rec.get("timeout_s") or records.timeout_s)
     in_main = threading.current_thread() is threading.main_thread()
     previous = None
-    if in_main:  # the heartbeat's SIGALRM at the deadline raises JobTimeout wherever the work is
+    beat = _Heartbeat(records, job_id, deadline=t0 + limit if in_main else None)
+    if in_main:  # the heartbeat's SIGALRM (deadline, cancel) raises wherever the work is
 
         def on_alarm(_signum, _frame):
+            if beat.cancelled:
+                raise JobCancelled()
             raise JobTimeout(f"stopped: the wall-clock limit of {limit:.0f} s was reached "
                              "before the job reported progress")
         previous = signal.signal(signal.SIGALRM, on_alarm)
-    beat = _Heartbeat(records, job_id, deadline=t0 + limit if in_main else None)
     beat.start()
     last = [0.0]
+    first: list = []
 
     def progress(done: float, total: int) -> None:
         now = _now()
@@ -392,7 +423,9 @@ def run_job(records: JobRecords, job_id: str, work: Callable[[Callable[[float, i
         if now - last[0] < report_every_s and done < total:
             return
         last[0] = now
-        rec = records.update(job_id, done=float(done), total=int(total), heartbeat=now)
+        if not first or done <= first[1]:  # the last report before the cases moved: the ETA's origin
+            first[:] = [now, float(done)]
+        rec = records.update(job_id, done=float(done), total=int(total), heartbeat=now, first_progress=first)
         if rec is not None and rec.get("cancel_requested"):
             raise JobCancelled()
         if set_progress is not None:

@@ -103,9 +103,10 @@ def register_all(app, ctx: AppContext) -> None:
         result,
         run,
         separation,
+        url_state,
     )
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, case_picker, exceedance, energy,
-                   history, compare, help, exports, imported):
+                   history, compare, help, exports, imported, url_state):
         module.register(app, ctx)
