@@ -236,9 +236,12 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
                                                                          ignore_cleanup_errors=True))
         files = [None if report_dir is None else os.path.join(report_dir, f"batch-{n_b}")
                  for n_b in range(len(batches))]
-        futures = None if executor is None else [
-            executor.submit(_batch_task, *_task_args(items, b), cache_dir=cache, progress_file=files[n_b])
-            for n_b, b in enumerate(batches)]
+        futures = None
+        if executor is not None:
+            futures = []
+            for n_b, b in enumerate(batches):
+                lead, batch_cases, mixed = _task_args(items, b)
+                futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b]))
         simulated = _run_batches(items, batches, keys, store, cache, futures, files, done_before, total,
                                  progress, remaining)
     return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
