@@ -21,7 +21,7 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.ids import Ids
 from app.jobs import JobFailed, JobRefused, JobTaken, run_job
-from app.services import DEFAULT_THRESHOLD_MODE, THRESHOLD_MODES, check_params, values_of
+from app.services import DEFAULT_THRESHOLD_MODE, SIMULATED, THRESHOLD_MODES, check_params, values_of
 from app.services.result_report import job_end_report
 from app.views import context_for, result
 from app.views.panel import panel_check
@@ -224,11 +224,19 @@ def progress_text(rec: Mapping, case_duration: float | None, now: float | None =
     return " · ".join(parts)
 
 
-def run_bar(actx, request: Mapping | None, result: Mapping | None) -> list:
+def run_bar(actx, request: Mapping | None, result: Mapping | None, data_set: str | None = None) -> list:
     """[progress value, progress max, progress label, Run disabled, Cancel disabled, end line] of
     the job this page started (``request``, kept in the tab's session storage, so a reloaded
     page shows it too and can cancel it); the end line announces a job whose result did not
-    reach this page (it was reloaded while the job ran)."""
+    reach this page (it was reloaded while the job ran). Run stays off while ``data_set`` (the
+    Set-to-view chooser) is an imported set: those are read-only."""
+    bar = _run_bar(actx, request, result)
+    if data_set not in (None, SIMULATED):
+        bar[3] = True
+    return bar
+
+
+def _run_bar(actx, request: Mapping | None, result: Mapping | None) -> list:
     rec = actx.records.check(request["job"]) if request and request.get("job") else None
     if rec is None:
         return ["0", "1", "", False, True, ""]
@@ -268,9 +276,10 @@ def register(app, actx) -> None:
 
     @app.callback(Output(Ids.PROGRESS, "value"), Output(Ids.PROGRESS, "max"), Output(Ids.PROGRESS_LABEL, "children"),
                   Output(Ids.RUN, "disabled"), Output(Ids.CANCEL, "disabled"), Output(Ids.JOB_END, "children"),
-                  Input(Ids.JOB_POLL, "n_intervals"), Input(Ids.JOB_REQUEST, "data"), State(Ids.JOB_RESULT, "data"))
-    def _run_bar(_n, request, result):
-        return run_bar(actx, request, result)
+                  Input(Ids.JOB_POLL, "n_intervals"), Input(Ids.JOB_REQUEST, "data"), Input(Ids.DATA_SET, "value"),
+                  State(Ids.JOB_RESULT, "data"))
+    def _run_bar_callback(_n, request, data_set, result):
+        return run_bar(actx, request, result, data_set)
 
     app.callback(
         Output(Ids.JOB_RESULT, "data"), Output(Ids.JOB_OUTCOME, "children"),

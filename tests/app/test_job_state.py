@@ -111,3 +111,17 @@ def test_a_forked_job_does_not_inherit_a_held_record_lock(tmp_path):
     if alive:
         proc.kill()
     assert not alive and records.read(rec["id"])["state"] == "running"
+
+
+def test_run_stays_off_while_an_imported_set_is_viewed(tmp_path):
+    """The run bar owns Run's enabled state once a second: it must not turn Run back on while
+    the Set-to-view chooser shows an imported (read-only) set."""
+    from types import SimpleNamespace
+
+    from app.services import SIMULATED
+    from app.views.run import run_bar
+
+    actx = SimpleNamespace(records=None, svc=None)
+    assert run_bar(actx, None, None, SIMULATED)[3] is False
+    assert run_bar(actx, None, None, None)[3] is False
+    assert run_bar(actx, None, None, "imported-set-id")[3] is True
