@@ -233,7 +233,8 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[st
     (positive: energy lost). ``labels``: what differs between A and B (for the column heads).
 
     Data: ``field``, ``title``, ``kind`` (parameter or figure), one column per setup (the values
-    as stored), ``differs``."""
+    as stored), the same in the table's units (``<setup> shown``: percentages in %), ``b_minus_a``
+    (in the table's units, where the sets differ) and ``differs``."""
     if "setup" not in table.columns:
         raise ConfigError("table", list(table.columns), "a trade-off table with a 'setup' column")
     if len(keys) != 2:
@@ -252,11 +253,17 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[st
     cells_a = [_cell(a[f], rows[f][1], rows[f][2]) for f in fields]
     cells_b = [_cell(b[f], rows[f][1], rows[f][2]) for f in fields]
     differs = [x != y for x, y in zip(cells_a, cells_b, strict=True)]
-    deltas = []  # only where the sets differ, so the eye goes to those rows
+    deltas, delta_values = [], []  # only where the sets differ, so the eye goes to those rows
     for f, d in zip(fields, differs, strict=True):
         x, y = _number(a[f]), _number(b[f])
         kind, factor = rows[f][1], rows[f][2]
-        deltas.append("" if not d or x is None or y is None or kind == "text" else _sig3(factor * (y - x), True))
+        blank = not d or x is None or y is None or kind == "text"
+        deltas.append("" if blank else _sig3(factor * (y - x), True))
+        delta_values.append(None if blank else factor * (y - x))
+
+    def in_table_units(p):
+        return [p[f] if _number(p[f]) is None or rows[f][1] == "text" else rows[f][2] * _number(p[f])
+                for f in fields]
     data = pd.DataFrame(
         {
             "field": fields,
@@ -264,6 +271,9 @@ def compare_runs(table: pd.DataFrame, keys: tuple[str, str], labels: Sequence[st
             "kind": ["parameter"] * len(params) + ["figure"] * len(figures),
             str(keys[0]): [a[f] for f in fields],
             str(keys[1]): [b[f] for f in fields],
+            f"{keys[0]} shown": in_table_units(a),
+            f"{keys[1]} shown": in_table_units(b),
+            "b_minus_a": delta_values,
             "differs": differs,
         }
     )

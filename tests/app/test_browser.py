@@ -404,7 +404,7 @@ def test_compare_overlays_the_two_picked_sets_and_the_baseline(page: Page, compa
         "(name) => { const g = document.querySelector('#fig-compare-timeseries .js-plotly-plot'); "
         "return g && g.data && g.data.some(t => t.name === name); }", arg=a_name, timeout=60_000)
     for figure in compare_figures:
-        _wait_figure(page, figure)
+        _wait_figure(page, figure, timeout=120_000)  # the swapped pair is a new pair too
         names = set(_data(page, figure, "g.data.filter(t => t.showlegend !== false).map(t => t.name)"))
         assert {a_name, b_name} <= names, (figure, names)
         if figure != "compare-energy":  # the energy loss is measured against the baseline: its 0 % line

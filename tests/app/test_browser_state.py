@@ -6,6 +6,7 @@ message that clears when the first job ends, and the run bar's progress moves at
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
 import pytest
 from playwright.sync_api import Page, expect
@@ -87,7 +88,34 @@ def test_a_second_tab_run_is_refused_and_the_message_clears_when_the_first_ends(
         other.close()
 
 
-def test_the_run_bar_progress_moves_at_least_every_2_s(page: Page, live_app, errors, browser):  # noqa: F811
+@pytest.fixture(scope="module")
+def long_app(tmp_path_factory):
+    """``tlac app`` on the small set at 600 s per case with one job worker: a job of several
+    seconds (the small set's 200 s cases now run in about a second, too short to watch)."""
+    import dataclasses
+
+    from tests.app.conftest import SMALL_SET, SMALL_THRESHOLD_SET, start_app, stop_app, threshold_file_of
+    from tlac_core.schema import dump_toml
+    from tlac_core.simulation.setup import default_setup
+    from tlac_core.store import Store
+    from tlac_core.workflow.runs import ensure_runs
+
+    root = tmp_path_factory.mktemp("tlac-long")
+    cache, set_file = root / "cache", root / "long.toml"
+    sets = [dataclasses.replace(cs, name=cs.name + "-long", duration=600.0) for cs in (SMALL_SET, SMALL_THRESHOLD_SET)]
+    set_file.write_text(dump_toml(sets[0]), encoding="utf-8")
+    threshold_file_of(set_file).write_text(dump_toml(sets[1]), encoding="utf-8")
+    for cs in sets:
+        ensure_runs(Store(cache), default_setup(), cs.cases(), cache_dir=cache)
+    proc, url = start_app(cache, set_file, root / "server.log", "--job-workers", "1")
+    try:
+        yield SimpleNamespace(url=url)
+    finally:
+        stop_app(proc)
+
+
+def test_the_run_bar_progress_moves_at_least_every_2_s(page: Page, long_app, errors, browser):  # noqa: F811
+    live_app = long_app
     _open(page, live_app.url)
     _set(page, "p_lim", 0.66)
     expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")

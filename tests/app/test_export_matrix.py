@@ -60,7 +60,10 @@ def matrix(env):
         svc.run_closed_loop(params, mode=mode)
     a, b = svc.setup_digest(params, "in-sample"), svc.setup_digest(params, "held-out")
     data = params_store(params, "in-sample")
-    return SimpleNamespace(svc=svc, data=data, a=a, b=b, state=make_state(data, hist_a=a, hist_b=b))
+    compare = (a, b, 0, "tower_base_fa")  # the Compare tab's A, B, case and channel
+    return SimpleNamespace(svc=svc, data=data, a=a, b=b, compare=compare,
+                           state=make_state(data, hist_a=a, hist_b=b, cmp_a=a, cmp_b=b, cmp_case=0,
+                                            cmp_channel="tower_base_fa"))
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -86,7 +89,7 @@ def built(m, name):
 def export(m, name, fmt, view=None) -> tuple[bytes | str, str, str]:
     """(file content, file name, message) of one export click."""
     out, message = export_figure(m.svc, {"figure": name, "fmt": fmt}, 1, m.data, hist_a=m.a, hist_b=m.b,
-                                 view=view)
+                                 view=view, compare=m.compare)
     assert isinstance(out, dict), (name, fmt, message)
     content = base64.b64decode(out["content"]) if out.get("base64") else out["content"]
     return content, out["filename"], message
@@ -135,10 +138,11 @@ def test_svg_export(matrix, name):
     paths = [p.get("d") for g in _trace_groups(root) for p in g.iter(f"{SVG_NS}path") if p.get("d")]
     assert len(paths) >= len(drawn)
     if tables:  # a table is drawn as text cells: every header of every table is there
-        text = " ".join(t.text or "" for t in root.iter(f"{SVG_NS}text"))
+        text = " ".join(" ".join(t.itertext()) for t in root.iter(f"{SVG_NS}text"))  # lines are tspans
         for tab in tables:
-            for head in tab.header.values:
-                assert re.sub(r"<[^>]+>", "", str(head)) in text, head
+            for head in tab.header.values:  # a <br> in a head is a line break: each line is a text
+                for line in str(head).split("<br>"):
+                    assert re.sub(r"<[^>]+>", "", line) in text, head
 
 
 @pytest.mark.parametrize("name", ids.FIGURES)
@@ -169,9 +173,16 @@ def test_csv_export_holds_every_trace(matrix, name):
         if trace.get("type") == "table" and not arrays:  # a table of text: one CSV row per table row
             assert len(table) == len(trace["cells"]["values"][0]), (name, k)
             continue
+        if not arrays and not _numeric_or_none(trace):  # a legend entry without points (x = y = [None])
+            continue
         assert arrays, (name, k, trace.get("name"))
         held = [columns_holding(table, a) for a in arrays]
         assert all(held), f"{name}: trace {k} ({trace.get('name')!r}) is not in the CSV"
+
+
+def _numeric_or_none(trace: dict) -> bool:
+    """Whether a drawn trace has any point (a legend-only entry has x = y = [None])."""
+    return any(v is not None for key in ("x", "y") for v in (trace.get(key) or []))
 
 
 # ----------------------------------------------------------------------------- what is seen is exported
