@@ -371,17 +371,21 @@ def test_an_imported_set_shows_read_only_and_labelled(page: Page, env, fresh_sto
     page.click("#tab-estimation")
     expect(page.locator(f"#{ids.set_note('estimation')}")).to_contain_text(f"Not for {title}")
 @pytest.fixture
-def compare_app(env, fresh_store, tmp_path, start_server):
+def compare_app(env, small_env, tmp_path, start_server):
     """``tlac app`` on a store with two closed-loop sets (held-out thresholds): q 0.6 / p_lim 0.6
-    (run first) and q 0.95 / p_lim 0.8; yields (url, [first digest, second digest])."""
+    (run first) and q 0.95 / p_lim 0.8; yields (url, [first digest, second digest]). The store is
+    a copy of the session's baseline-only store, not of this module's (earlier tests' sets would
+    change what differs between the stored sets, and so the labels checked)."""
     import dataclasses
 
     from app.services import Services
+    from tests.app.conftest import clone_store
 
-    svc = Services(fresh_store, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+    store = clone_store(small_env.cache, tmp_path / "compare-cache")
+    svc = Services(store, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
     digests = [svc.run_closed_loop(dataclasses.replace(env.params, **kw))["setup"]
                for kw in ({"quantile": 0.6, "p_lim": 0.6}, {"quantile": 0.95})]
-    return start_server(fresh_store, env.set_file, tmp_path / "server.log"), digests
+    return start_server(store, env.set_file, tmp_path / "server.log"), digests
 
 
 def _pick(page: Page, picker: str, digest: str) -> None:
