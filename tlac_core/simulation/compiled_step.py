@@ -29,7 +29,7 @@ from tlac_core.wind.field import WindField
 
 __all__ = ["CompiledPlant"]
 
-_jit = numba.njit(cache=True, nogil=True)
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _positions = _model._positions_kernel
 _derivatives = _model._derivative_kernel
 _channels = _model._channels_kernel
@@ -44,8 +44,8 @@ def _sample_at(x, t, pos, fa, out):
     n = x.shape[0]
     _positions(x, fa.geo, fa.par, pos)
     p = pos.shape[2] * pos.shape[3]
-    _sample(fa.nodes, fa.box_index, t, pos[0].reshape((n, p)), pos[1].reshape((n, p)), pos[2].reshape((n, p)),
-            fa.speed, fa.sigma, fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, out)
+    _sample(fa.box_address, fa.box_shape, fa.box_index, t, pos[0].reshape((n, p)), pos[1].reshape((n, p)),
+            pos[2].reshape((n, p)), fa.speed, fa.sigma, fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, out)
 
 
 @_jit
@@ -64,8 +64,8 @@ def _measure(x, pitch_ref, torque, inflow, t, fa, buf, k1, channels, hub):
         buf.cases[c, 6] = pitch_ref[c]
         buf.cases[c, 7] = buf.case[c, 5]
     _channels(x, buf.sums, buf.acc_f, buf.cases, fa.load_par, channels)
-    _sample(fa.nodes, fa.box_index, t, buf.zeros, buf.zeros, buf.zeros, fa.speed, fa.sigma, fa.cos_t, fa.sin_t,
-            fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, buf.hub)
+    _sample(fa.box_address, fa.box_shape, fa.box_index, t, buf.zeros, buf.zeros, buf.zeros, fa.speed, fa.sigma,
+            fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, buf.hub)
     for c in range(n):
         hub[c] = buf.hub[0, c, 0]
 
@@ -131,7 +131,8 @@ def _advance(x, torque, pitch_ref, torque_ref, k1, t, dt, t_next, lag_half, lag_
 
 
 #: the kernels' fixed arguments of a batch (a named tuple: numba caches functions taking tuples)
-_Fixed = namedtuple("_Fixed", "geo cl cd par load_par nodes box_index speed sigma cos_t sin_t dx dy dz inv_zh det")
+_Fixed = namedtuple("_Fixed", "geo cl cd par load_par box_address box_shape box_index speed sigma cos_t sin_t dx dy "
+                               "dz inv_zh det")
 #: the scratch arrays of a step
 _Scratch = namedtuple("_Scratch", "sums acc_f case cases no_elem zeros hub q_half q_end x2 k2 k3 k4 t_half t_end "
                                   "t_meas pos inflow_half inflow_end")
@@ -146,8 +147,9 @@ class CompiledPlant:
         b = field.box
         self.fixed = _Fixed(
             model._geo, np.ascontiguousarray(model.el.cl_table), np.ascontiguousarray(model.el.cd_table),
-            model._par, model._load_par, field._nodes, field.box_index, field.wind_speed, field.sigma_u,
-            field._cos, field._sin, field.dx, float(b.dy), float(b.dz), float(field._inv_zh), field.deterministic)
+            model._par, model._load_par, field._box_address, field._box_shape, field.box_index, field.wind_speed,
+            field.sigma_u, field._cos, field._sin, field.dx, float(b.dy), float(b.dz), float(field._inv_zh),
+            field.deterministic)
         self.buf = _Scratch(
             np.empty((n, 3, 6)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 8)), np.empty((0, 0, 0, 0)),
             np.zeros((n, 1)), np.empty((3, n, 1)), np.empty(n), np.empty(n), np.empty((n, m)), np.empty((n, m)),

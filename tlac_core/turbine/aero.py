@@ -45,7 +45,7 @@ OYE_K = 0.6
 #: Glauert's correction applies above this axial induction factor.
 A_CRITICAL = 1.0 / 3.0
 
-jit = numba.njit(cache=True, fastmath=False, nogil=True)
+jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
 @dataclass(frozen=True, eq=False)

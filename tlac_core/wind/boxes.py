@@ -11,7 +11,10 @@ A box is keyed by a sha256 of the canonical JSON of its BoxConfig (dx resolved),
 (an integer or the words of a case), the resolved Mann length scale and
 :data:`~tlac_core.wind.mann.GENERATOR_VERSION`, so a change of any of them is a new file.
 Files are read with ``np.load(mmap_mode="r")``: a second request is a file read and processes
-share the pages. Writes are atomic (temporary file in the same directory, fsync,
+share the pages. A file holds the box node-major, float32 (nx, ny, nz, 3) with u, v, w of a node
+side by side (the layout the wind sampler reads in place, a corner's three components in one
+cache line); readers get the (3, nx, ny, nz) view of it. A file in the component-major layout
+written before is rewritten node-major on first read. Writes are atomic (temporary file in the same directory, fsync,
 ``os.replace``), so a reader never sees a partial box; a file that does not load or has the wrong
 shape is deleted and regenerated.
 """
@@ -87,15 +90,22 @@ def box_path(box: BoxConfig, seed: int, hub_height: float, cache_dir: Path) -> P
 
 
 def load_cached(path: Path, box: BoxConfig) -> np.ndarray | None:
-    """The cached box at ``path`` (read-only memory map), or None when absent. A file that fails
+    """The cached box at ``path`` (a (3, nx, ny, nz) view of the file's read-only memory map), or
+    None when absent. A file that fails
     to load or has the wrong shape or dtype is deleted (it will be regenerated)."""
     if not path.exists():
         return None
-    shape = (3, box.nx, box.ny, box.nz)
     try:
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
-        if arr.shape == shape and arr.dtype == np.float32:
-            return arr
+        if arr.dtype == np.float32 and arr.shape == (box.nx, box.ny, box.nz, 3):
+            return np.moveaxis(arr, -1, 0)
+        if arr.dtype == np.float32 and arr.shape == (3, box.nx, box.ny, box.nz):  # the layout before
+            try:
+                save_box(path, arr)
+            except OSError:  # a read-only cache: serve a node-major copy
+                return np.moveaxis(np.ascontiguousarray(np.moveaxis(arr, 0, -1)), -1, 0)
+            del arr
+            return load_cached(path, box)
     except (OSError, ValueError, EOFError):
         pass
     with contextlib.suppress(FileNotFoundError):
@@ -104,9 +114,10 @@ def load_cached(path: Path, box: BoxConfig) -> np.ndarray | None:
 
 
 def save_box(path: Path, array: np.ndarray) -> None:
-    """Write ``array`` to ``path`` atomically (see :func:`tlac_core.paths.write_atomically`)."""
-    write_atomically(path, lambda fh: np.save(fh, np.ascontiguousarray(array, dtype=np.float32),
-                                              allow_pickle=False))
+    """Write the unit box ``array`` (3, nx, ny, nz) to ``path`` node-major (see the module
+    docstring), atomically (see :func:`tlac_core.paths.write_atomically`)."""
+    nodes = np.ascontiguousarray(np.moveaxis(array, 0, -1), dtype=np.float32)
+    write_atomically(path, lambda fh: np.save(fh, nodes, allow_pickle=False))
 
 
 def unit_box(box: BoxConfig, seed: Seed, hub_height: float, cache_dir: Path) -> np.ndarray:

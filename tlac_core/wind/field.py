@@ -16,12 +16,13 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
-from tlac_core.wind.boxes import box_path, case_boxes, load_cached
-from tlac_core.wind.boxes import case_seed as _case_seed
+from tlac_core.wind.boxes import case_boxes
 from tlac_core.wind.deterministic import ALPHA, N_TERMS, deterministic_table
 
 __all__ = ["WindField"]
@@ -46,27 +47,6 @@ def _per_case(name: str, value, n: int, *, lo: float | None = None, lo_open: boo
     return a
 
 
-class _CachedBoxes:
-    """The unit boxes of a batch as a sequence that maps each cache file only while it is read
-    (so copying them into the node layout never holds more than one memory map)."""
-
-    def __init__(self, sources: list):
-        self._sources = sources  # per case: (resolved box, seed words, hub height, cache dir) or an array
-
-    def __len__(self) -> int:
-        return len(self._sources)
-
-    def __getitem__(self, i: int) -> np.ndarray:
-        src = self._sources[i]
-        if isinstance(src, np.ndarray):
-            return src
-        box, seed, hub_height, cache_dir = src
-        arr = load_cached(box_path(box, seed, hub_height, cache_dir), box)
-        if arr is None:
-            raise OSError(f"the cached box of case {i} disappeared from {cache_dir}")
-        return arr
-
-
 class WindField:
     """Inflow sampler for ``n`` cases sharing one box shape (nx, ny, nz, dy, dz).
 
@@ -80,8 +60,10 @@ class WindField:
     profile exponent (overriding ``shear_exponent``), linear shears and the IEC EOG/EWS events
     to the mean wind.
 
-    The boxes are copied once into an internal node-major layout, 3 float32 per node (u, v, w),
-    so that a corner's components share a cache line;
+    The boxes are not copied: the field keeps the arrays it is given (for cached boxes, the
+    read-only memory maps of the cache files, so a batch's boxes are page-cache pages shared by
+    every worker; a copy into fresh memory cost 0.5 CPU-s per GB on a quiet machine and up to
+    10 s per GB of page faults on a VM that hands freed memory back to its host).
     :meth:`sample` is a compiled loop over the points (numba: the numpy version spent ~0.1 ms per
     call of the simulation hot loop in small-array overhead).
     """
@@ -119,20 +101,19 @@ class WindField:
             raise ConfigError("box_index", box_index, f"integers >= 0 and < {nb} (the number of boxes)")
         self.box_index = bi.astype(np.intp)
         self.n_cases = n
-        nx, ny, nz = box.nx, box.ny, box.nz
-        # node-major copy with one extra x-plane (a copy of plane 0): the x+1 corner of any plane
-        # is then a constant offset, and the periodic wrap needs only ix mod nx
-        # np.empty: _set_box writes every node
-        self._nodes = np.empty((nb, nx + 1, ny, nz, 3), dtype=np.float32)
+        shape = (3, box.nx, box.ny, box.nz)
+        self._boxes: list[np.ndarray] = []  # node-major (nx, ny, nz, 3) float32, C-ordered
         for b in range(nb):
-            self._set_box(b, boxes[b])
+            unit = boxes[b]
+            if tuple(unit.shape) != shape:
+                raise ConfigError("boxes", f"array of shape {tuple(unit.shape)}", f"unit boxes of shape {shape}")
+            # a cached box is a view of its node-major file (no copy); other arrays are copied
+            self._boxes.append(np.ascontiguousarray(np.moveaxis(unit, 0, -1), dtype=np.float32))
+        # the kernels read the boxes through their data addresses (one array per box, any number of
+        # boxes, no copy); self._boxes keeps them alive as long as the field
+        self._box_address = np.array([a.ctypes.data for a in self._boxes], dtype=np.intp)
+        self._box_shape = np.array(shape[1:], dtype=np.intp)
         self._precompute()
-
-    def _set_box(self, b: int, unit: np.ndarray) -> None:
-        shape = (3, self.box.nx, self.box.ny, self.box.nz)
-        if tuple(unit.shape) != shape:
-            raise ConfigError("boxes", f"array of shape {tuple(unit.shape)}", f"unit boxes of shape {shape}")
-        _interleave(unit, self._nodes[b])
 
     def _precompute(self) -> None:
         self._cos = np.cos(self.direction)
@@ -159,21 +140,18 @@ class WindField:
         if not turbulent:  # deterministic cases only: one short all-zero box of the cross-section
             box.check_covers(1.0, 1.0, rotor_diameter)
             box = box.replace(nx=16)
-            sources: list = [np.zeros((3, box.nx, box.ny, box.nz), np.float32)]
+            sources: list = [_zero_box(box)]
         else:
             sub = [cases[i] for i in turbulent]
             sources = [None] * len(sub)
             for j, resolved, arr in case_boxes(sub, box, hub_height, cache_dir):
                 i = turbulent[j]
                 index[i], dx[i] = j, resolved.dx
-                # a memory map is re-opened when copied; a box that could not be cached stays in memory
-                sources[j] = arr if not isinstance(arr, np.memmap) else (resolved, _case_seed(sub[j]), hub_height,
-                                                                          cache_dir)
-                del arr
+                sources[j] = arr  # a memory map of the cache file (in memory when it could not be cached)
             if len(sub) < len(cases):  # the deterministic cases of a mixed batch share one zero box
-                sources.append(np.zeros((3, box.nx, box.ny, box.nz), np.float32))
+                sources.append(_zero_box(box))
                 index[[i for i, c in enumerate(cases) if c.deterministic]] = len(sources) - 1
-        return cls(_CachedBoxes(sources), box, index, [c.wind_speed for c in cases],
+        return cls(sources, box, index, [c.wind_speed for c in cases],
                    [0.0 if c.deterministic else iec.case_sigma(c) for c in cases], [c.direction for c in cases],
                    hub_height, site.shear_exponent, dx=dx, deterministic=det)
 
@@ -181,7 +159,7 @@ class WindField:
 
     @property
     def n_boxes(self) -> int:
-        return self._nodes.shape[0]
+        return len(self._boxes)
 
     @property
     def y_nodes(self) -> np.ndarray:
@@ -195,7 +173,7 @@ class WindField:
 
     def unit_component(self, b: int, c: int) -> np.ndarray:
         """View (nx, ny, nz) of component ``c`` (0 u, 1 v, 2 w) of unit box ``b`` [-]."""
-        return self._nodes[b, :-1, :, :, c]
+        return self._boxes[b][..., c]
 
     def profile_factor(self, z, case: int | None = None) -> np.ndarray:
         """Mean-profile shape (1 + z/z_hub)^alpha [-] at heights ``z`` [m] relative to the hub
@@ -226,27 +204,26 @@ class WindField:
             t = np.ascontiguousarray(np.broadcast_to(t, (n,)))
         out = np.empty((3, n, x.shape[1]))
         b = self.box
-        _sample_kernel(self._nodes, self.box_index, t, x, y, z, self.wind_speed, self.sigma_u, self._cos,
-                       self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.deterministic, out)
+        _sample_kernel(self._box_address, self._box_shape, self.box_index, t, x, y, z, self.wind_speed,
+                       self.sigma_u, self._cos, self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.deterministic, out)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
-@numba.njit(cache=True, nogil=True)
-def _interleave(unit, nodes):
-    """Copy a unit box (3, nx, ny, nz) into the node-major layout ``nodes`` (nx + 1, ny, nz, 3),
-    plane nx a copy of plane 0: one sequential pass (numpy's three strided copies took ~0.2 s a
-    box, more than a worker's set-up otherwise costs)."""
-    nx, ny, nz = unit.shape[1], unit.shape[2], unit.shape[3]
-    for i in range(nx + 1):
-        src = i if i < nx else 0
-        for j in range(ny):
-            for k in range(nz):
-                nodes[i, j, k, 0] = unit[0, src, j, k]
-                nodes[i, j, k, 1] = unit[1, src, j, k]
-                nodes[i, j, k, 2] = unit[2, src, j, k]
+def _zero_box(box: BoxConfig) -> np.ndarray:
+    """An all-zero unit box (3, nx, ny, nz), viewing a node-major array: the field takes it without
+    a copy, and its pages stay the kernel's shared zero page (never written)."""
+    return np.moveaxis(np.zeros((box.nx, box.ny, box.nz, 3), np.float32), -1, 0)
 
 
-@numba.njit(cache=True, nogil=True)
+@intrinsic
+def _float32_at(typingctx, address):
+    """The float32 pointer at integer ``address`` (a box's data address, see WindField)."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+    return types.CPointer(types.float32)(types.intp), codegen
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _case_terms(row, t):
     """(gust [m/s], delta_v [1/s], delta_h [1/s]) of one row of a deterministic_table at time ``t``
     [s]: tlac_core.wind.deterministic.deterministic_terms, compiled (here, beside the kernel that
@@ -265,20 +242,20 @@ def _case_terms(row, t):
     return g, dv, dh
 
 
-@numba.njit(cache=True, nogil=True)
-def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh, det, out):
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
+                   det, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
     ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic).
 
-    ``nodes`` (n_boxes, nx + 1, ny, nz, 3) float32 holds u, v, w of each node with plane nx a
-    copy of plane 0, so the periodic wrap needs only the lower corner modulo nx; ``dx`` (n,) is
+    ``box_address`` (n_boxes,) holds the data addresses of the float32 unit boxes, each C-ordered
+    node-major (nx, ny, nz, 3) with ``box_shape`` (nx, ny, nz), periodic along x; ``dx`` (n,) is
     the x spacing of each case's box [m]."""
-    nx = nodes.shape[1] - 1
-    ny, nz = nodes.shape[2], nodes.shape[3]
+    nx, ny, nz = box_shape[0], box_shape[1], box_shape[2]
     y_hi = (ny - 1) * (1.0 - 1e-12)
     z_hi = (nz - 1) * (1.0 - 1e-12)
     for c in range(x.shape[0]):
-        bi = box_index[c]
+        nodes = numba.carray(_float32_at(box_address[box_index[c]]), (nx, ny, nz, 3))
         ct, st = cos_t[c], sin_t[c]
         dxc = dx[c]
         shift = speed[c] * t[c] / dxc
@@ -293,6 +270,7 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
             gx = math.floor(fx)
             wx = fx - gx
             ix = int(gx) % nx
+            jx = ix + 1 if ix + 1 < nx else 0
             iy = int(fy)
             iz = int(fz)
             wy = fy - iy
@@ -301,10 +279,10 @@ def _sample_kernel(nodes, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx,
             vel1 = 0.0
             vel2 = 0.0
             for k in range(3):
-                c00 = nodes[bi, ix, iy, iz, k] * (1 - wx) + nodes[bi, ix + 1, iy, iz, k] * wx
-                c01 = nodes[bi, ix, iy, iz + 1, k] * (1 - wx) + nodes[bi, ix + 1, iy, iz + 1, k] * wx
-                c10 = nodes[bi, ix, iy + 1, iz, k] * (1 - wx) + nodes[bi, ix + 1, iy + 1, iz, k] * wx
-                c11 = nodes[bi, ix, iy + 1, iz + 1, k] * (1 - wx) + nodes[bi, ix + 1, iy + 1, iz + 1, k] * wx
+                c00 = nodes[ix, iy, iz, k] * (1 - wx) + nodes[jx, iy, iz, k] * wx
+                c01 = nodes[ix, iy, iz + 1, k] * (1 - wx) + nodes[jx, iy, iz + 1, k] * wx
+                c10 = nodes[ix, iy + 1, iz, k] * (1 - wx) + nodes[jx, iy + 1, iz, k] * wx
+                c11 = nodes[ix, iy + 1, iz + 1, k] * (1 - wx) + nodes[jx, iy + 1, iz + 1, k] * wx
                 val = (c00 * (1 - wz) + c01 * wz) * (1 - wy) + (c10 * (1 - wz) + c11 * wz) * wy
                 if k == 0:
                     vel0 = val

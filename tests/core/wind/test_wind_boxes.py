@@ -53,6 +53,22 @@ def test_damaged_cache_file_is_regenerated(tmp_path, damage):
     assert np.array_equal(again, good)
 
 
+def test_files_are_node_major_and_the_component_major_layout_before_is_rewritten(tmp_path, monkeypatch):
+    """The file holds (nx, ny, nz, 3) (u, v, w of a node side by side, read in place by the
+    sampler); a file of the layout before, (3, nx, ny, nz), is rewritten once, not regenerated."""
+    expected = MannTensor(BOX, 33.6).generate(4)
+    unit_box(BOX, 4, ZH, tmp_path)
+    path = box_path(BOX, 4, ZH, tmp_path)
+    on_disk = np.load(path)
+    assert on_disk.shape == (BOX.nx, BOX.ny, BOX.nz, 3)
+    assert np.array_equal(on_disk[:, :, :, 1], expected[1])
+    np.save(path, expected)  # the component-major file of the previous release
+    monkeypatch.setattr(boxes_mod, "MannTensor", Refuse)
+    again = unit_box(BOX, 4, ZH, tmp_path)
+    assert again.shape == expected.shape and np.array_equal(again, expected)
+    assert np.load(path).shape == (BOX.nx, BOX.ny, BOX.nz, 3)
+
+
 def test_key_depends_on_every_input(tmp_path):
     """Seed, geometry, Gamma and the length scale (explicit or via hub height) change the file."""
     p = box_path(BOX, 1, ZH, tmp_path)

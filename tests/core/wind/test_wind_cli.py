@@ -77,7 +77,7 @@ def test_json_report_matches_the_box(tmp_path, capsys):
     assert r["sigma_1_mps"] == pytest.approx(0.16 * (0.75 * 12 + 5.6))
     assert r["box_shape"] == [1500, 33, 33] and r["box_spacing_m"] == pytest.approx([1.2, 6.0, 6.0])
     assert r["from_cache"] is False and r["generation_s"] > 0
-    unit = np.load(r["cache_file"]).astype(float)
+    unit = np.moveaxis(np.load(r["cache_file"]), -1, 0).astype(float)  # the file is node-major
     unit = unit[:, np.arange(1501) % 1500]  # t = 150 s is plane 1500, i.e. plane 0 (periodic)
     s1 = r["sigma_1_mps"]
     hub = s1 * unit[:, :, 16, 16]
@@ -124,7 +124,7 @@ def test_probe_csv_holds_the_box_at_the_probe_nodes(tmp_path, capsys):
     table = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert table.shape == (1501, 7)
     assert np.allclose(table[:, 0], np.arange(1501) * 0.1, atol=1e-4)
-    unit = np.load(r["cache_file"]).astype(float)[:, np.arange(1501) % 1500]
+    unit = np.moveaxis(np.load(r["cache_file"]), -1, 0).astype(float)[:, np.arange(1501) % 1500]
     s1 = r["sigma_1_mps"]
     for k, (iy, iz, z) in enumerate([(16, 16, 0.0), (18, 15, -6.0)]):
         mean = 12.0 * ((119.0 + z) / 119.0) ** 0.2

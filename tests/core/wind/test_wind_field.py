@@ -1,7 +1,9 @@
 """WindField (tlac_core.wind.field): node values, Taylor advection, periodic wrap, lateral
 clamping, the mean profile and the wind direction with the DESIGN.md sign conventions."""
 
+import gc
 import math
+import mmap
 
 import numpy as np
 import pytest
@@ -197,12 +199,29 @@ def test_for_cases_scales_by_iec_sigma_and_gives_each_case_its_box(tmp_path, mon
         WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=178.3)
 
 
-def test_the_node_major_copy_of_a_box_is_numpys_transpose_with_the_wrap_plane():
-    from tlac_core.wind.field import _interleave
+def test_a_field_reads_the_cached_boxes_in_place(tmp_path):
+    """for_cases keeps the cache files' memory maps: no copy of a batch's boxes into fresh memory
+    (a GB per worker, the largest set-up cost before)."""
+    box = BoxConfig(nx=64, ny=8, nz=8, ny_domain=16, nz_domain=16, dy=4.0, dz=4.0)
+    cases = [Case(wind_speed=v, seed=1, duration=20.0, transient=5.0) for v in (10.0, 12.0)]
+    f = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    for b in range(f.n_boxes):
+        a = f.unit_component(b, 0)
+        while not isinstance(a, mmap.mmap):
+            assert a is not None, f"box {b} is not a view of a memory map"
+            a = a.base
 
-    unit = np.random.default_rng(5).standard_normal((3, 7, 4, 5)).astype(np.float32)
-    nodes = np.zeros((8, 4, 5, 3), np.float32)
-    _interleave(unit, nodes)
-    expected = np.moveaxis(unit, 0, -1)
-    assert np.array_equal(nodes[:-1], expected)
-    assert np.array_equal(nodes[-1], expected[0])  # plane nx is plane 0 (periodic along x)
+
+def test_sampling_does_not_depend_on_the_callers_references_to_the_boxes():
+    """The kernels read the boxes through their addresses: the field must keep them alive."""
+    rng = np.random.default_rng(5)
+    boxes = [rng.standard_normal((3, 16, 6, 6)).astype(np.float32) for _ in range(2)]
+    box = BoxConfig(nx=16, ny=6, nz=6, ny_domain=12, nz_domain=12, dx=3.0, dy=3.0, dz=3.0)
+    field = WindField(boxes, box, [1, 0], [10.0, 12.0], [1.0, 1.5], [0.0, 0.1], hub_height=119.0)
+    y = np.linspace(-6.0, 6.0, 7)[None, :].repeat(2, 0)
+    expected = field.sample(3.0, np.zeros_like(y), y, 0.5 * y)
+    del boxes
+    gc.collect()
+    junk = [np.full((3, 16, 6, 6), 1e6, np.float32) for _ in range(8)]  # reuse any freed memory
+    again = field.sample(3.0, np.zeros_like(y), y, 0.5 * y)
+    assert junk and all(np.array_equal(a, b) for a, b in zip(expected, again, strict=True))

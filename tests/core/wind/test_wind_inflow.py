@@ -160,4 +160,4 @@ def test_ntm_and_etm_of_one_seed_are_independent_and_a_case_repeats_bit_for_bit(
     assert abs(r) < 0.3
     again = WindField.for_cases(cases[1:], BoxConfig(), SiteConfig(), 119.0, tmp_path / "b", 178.3)
     assert np.array_equal(again.unit_component(0, 0), field.unit_component(1, 0))
-    assert np.array_equal(again._nodes[0], field._nodes[1])
+    assert all(np.array_equal(again.unit_component(0, k), field.unit_component(1, k)) for k in (1, 2))
