@@ -10,6 +10,7 @@ any of them starts a fresh cache (and the others are removed). It must be set be
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -18,6 +19,7 @@ from pathlib import Path
 _PACKAGE = Path(__file__).resolve().parent
 
 
+@functools.cache  # read once per process (the numba cache and the operating-curve cache key use it)
 def sources_digest(package: Path = _PACKAGE) -> str:
     """SHA-256 (16 hex digits) of the path and text of every module of ``package`` that uses numba."""
     h = hashlib.sha256()
