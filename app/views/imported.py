@@ -117,14 +117,15 @@ def layout(svc) -> html.Div:
 
 # ----------------------------------------------------------------------------- callback bodies
 def set_notes(svc, set_id, tabs: Sequence[str]) -> list:
-    """[chooser note, Run disabled, tab to open (or no update), then a note per tab of ``tabs``]."""
+    """[chooser note, tab to open (or no update), then a note per tab of ``tabs``]. (Run's
+    enabled state is the run bar's: app.views.run.run_bar keeps it off for an imported set.)"""
     st = _state(set_id, 0, ())
     if st.set_id is None:
-        return ["Simulated set: every tab applies; Run runs it closed loop.", False, no_update, *[""] * len(tabs)]
+        return ["Simulated set: every tab applies; Run runs it closed loop.", no_update, *[""] * len(tabs)]
     try:
         s = svc.imported_set(st.set_id)
     except (ConfigError, StoreError) as err:
-        return [html.Span(f"Cannot open this set: {err}", className="error"), True, no_update, *[""] * len(tabs)]
+        return [html.Span(f"Cannot open this set: {err}", className="error"), no_update, *[""] * len(tabs)]
     if s.known_turbine:
         turbine = f"turbine {s.turbine} is one tlac models, but the replay of imported runs is not in the dashboard"
     elif s.turbine:
@@ -135,7 +136,7 @@ def set_notes(svc, set_id, tabs: Sequence[str]) -> list:
             f"Run is off; the preview strip replays the simulated set ({turbine}).")
     notes = [f"Not for {s.title}: {NOT_APPLICABLE[t]}. This tab shows the simulated set." if t in NOT_APPLICABLE
              else "" for t in tabs]
-    return [note, True, VIEW, *notes]
+    return [note, VIEW, *notes]
 
 
 def run_controls(svc, set_id) -> list:
@@ -300,8 +301,8 @@ def export_figure(svc, trigger: Mapping | None, clicks, set_id, run, channels, i
 def register(app, actx, tabs: Sequence[str] = tuple(NOT_APPLICABLE)) -> None:
     tabs = tuple(tabs)
 
-    @app.callback(Output(Ids.DATA_SET_NOTE, "children"), Output(Ids.RUN, "disabled", allow_duplicate=True),
-                  Output(Ids.TABS, "value", allow_duplicate=True), [Output(ids.set_note(t), "children") for t in tabs],
+    @app.callback(Output(Ids.DATA_SET_NOTE, "children"), Output(Ids.TABS, "value", allow_duplicate=True),
+                  [Output(ids.set_note(t), "children") for t in tabs],
                   Input(Ids.DATA_SET, "value"), prevent_initial_call=True)
     def _notes(set_id):
         return set_notes(actx.svc, set_id, tabs)

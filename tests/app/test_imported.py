@@ -19,6 +19,7 @@ from openfast_io.FAST_output_reader import FASTOutputFile
 
 from app.services import SIMULATED, Services
 from app.views import imported
+from app.views.run import run_bar
 from tests.app.conftest import SMALL_SET, SMALL_THRESHOLD_SET
 from tlac_core.cli import main as tlac_main
 from tlac_core.schema import dump_toml
@@ -142,12 +143,14 @@ def test_runs_on_different_time_grids_say_so(world):
 
 def test_the_other_tabs_say_they_do_not_apply_and_run_is_off(world):
     tabs = ["estimation", "separation", "closed-loop", "exceedance", "energy", "history", "imported"]
-    note, run_disabled, tab, *notes = imported.set_notes(world.svc, world.ids[T2], tabs)
-    assert run_disabled is True and tab == "imported" and note.startswith(T2) and "read-only" in note
+    note, tab, *notes = imported.set_notes(world.svc, world.ids[T2], tabs)
+    assert run_bar(SimpleNamespace(records=None, svc=None), None, None, world.ids[T2])[3] is True  # Run off
+    assert tab == "imported" and note.startswith(T2) and "read-only" in note and "Run is off" in note
     assert all(n.startswith(f"Not for {T2}: ") and n.endswith("This tab shows the simulated set.") for n in notes[:-1])
     assert notes[-1] == ""
-    note, run_disabled, _, *notes = imported.set_notes(world.svc, SIMULATED, tabs)
-    assert run_disabled is False and notes == [""] * len(tabs)
+    note, _, *notes = imported.set_notes(world.svc, SIMULATED, tabs)
+    assert run_bar(SimpleNamespace(records=None, svc=None), None, None, SIMULATED)[3] is False
+    assert notes == [""] * len(tabs)
     _, caption, _ = imported.update(world.svc, imported.VIEW, SIMULATED, 0, [])[:3]
     assert "choose one in 'Set to view'" in caption
     with pytest.raises(PreventUpdate):
