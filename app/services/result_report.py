@@ -1,14 +1,15 @@
 """The result strip's report, computed once per parameter set and read by the page.
 
 The strip shows the evaluated report of a set's closed-loop runs (tlac_core's tlac_report with
-its 90 % paired-seed bootstrap intervals, ``n_boot`` resamples: seconds to minutes on a loaded
-machine). It is computed where the runs are made: :func:`finish_report` at the end of the Run job
-writes it as JSON under ``<store>/reports/``; the page callback only reads it (:func:`read_report`).
-A set whose runs were stored otherwise (``tlac simulate``/``tlac report`` on the command line, an
-older app) gets it once from a background thread of the server (:func:`request_report`), and the
-page polls until it is there. The file name holds everything the report depends on (the TLAC
-setup, the baseline setup, the case set, the threshold seeds, ``n_boot``), so a file is never
-read for another set; a store that cannot be written keeps reports in this process only.
+its 90 % paired-seed bootstrap intervals, ``n_boot`` resamples: 10-40 s on this 2-core machine).
+It is computed once per set, after the runs, from a background thread of the server
+(:func:`request_report`, started by the page's first look at a set whose runs are all stored,
+however they were made: a Run job, ``tlac simulate`` on the command line, an older app), and
+stored as JSON under ``<store>/reports/``; the page polls until it is there and from then on only
+reads it (:func:`read_report`). The Run job itself ends when the runs are stored, so it takes as
+long as ``tlac simulate`` of the same set. The file name holds everything the report depends on
+(the TLAC setup, the baseline setup, the case set, the threshold seeds, ``n_boot``), so a file is
+never read for another set; a store that cannot be written keeps reports in this process only.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from tlac_core.schema import ConfigError
 from tlac_core.store import StoreError
 
 __all__ = ["REPORT_DIR", "report_file", "read_report", "finish_report", "request_report", "wait_for_reports",
-           "job_end_report", "READY", "COMPUTING", "NOT_RUN", "FAILED"]
+           "READY", "COMPUTING", "NOT_RUN", "FAILED"]
 
 log = logging.getLogger("tlac.app")
 
@@ -72,8 +73,8 @@ def _plain(value):
 
 
 def finish_report(svc, params, mode: str) -> dict | None:
-    """Compute the report of the stored closed-loop runs of ``params`` and store it (the end of
-    a Run job); None when the runs are not all stored."""
+    """Compute the report of the stored closed-loop runs of ``params`` and store it; None when
+    the runs are not all stored."""
     report = svc.report(params, mode, intervals=True)
     if report is None:
         return None
@@ -88,16 +89,6 @@ def finish_report(svc, params, mode: str) -> dict | None:
         log.warning("result report not stored at %s (%s); kept in memory", path, err)
         _memory[path.name] = json.loads(text)
     return json.loads(text)  # exactly what a reader of the file gets
-
-
-def job_end_report(svc, params, mode: str) -> None:
-    """The Run job's last step: :func:`finish_report`; a report that cannot be made (e.g. an AEP
-    weighting that needs two NTM wind speeds) does not fail the job that stored the runs: the
-    page says why when it asks for the report. (A cancel or a time limit still stops the job.)"""
-    try:
-        finish_report(svc, params, mode)
-    except (BaselineMissing, ConfigError, StoreError, ValueError) as err:
-        log.warning("result report not computed at the end of the job: %s", err)
 
 
 def request_report(svc, params, mode: str, on_done: Callable[[], None] | None = None) -> tuple[str, str]:

@@ -144,7 +144,7 @@ def result_strip(svc, params_data, reference: str | None, baseline_state: Mappin
     if status == NOT_RUN:  # (the options are listed only with a result: a slider move stays cheap)
         return [f"No closed-loop run of setup {digest} yet: press Run to get its result here.", no_update, True]
     if status == COMPUTING:
-        return [f"Setup {digest} has closed-loop runs (stored outside this app's Run): computing its result once "
+        return [f"Setup {digest}: its closed-loop runs are stored; computing its result once "
                 f"({svc.n_boot}-resample bootstrap intervals); it shows here when done.", no_update, False]
     if status == FAILED:
         return [html.Span(f"No result for setup {digest}: {detail}", className="error"), no_update, True]

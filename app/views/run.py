@@ -22,7 +22,6 @@ from app import ids
 from app.ids import Ids
 from app.jobs import JobFailed, JobRefused, JobTaken, run_job
 from app.services import DEFAULT_THRESHOLD_MODE, SIMULATED, THRESHOLD_MODES, check_params, values_of
-from app.services.result_report import job_end_report
 from app.views import context_for, result
 from app.views.panel import panel_check
 
@@ -140,10 +139,8 @@ def job_body(actx, set_progress, request: Mapping) -> list:
         params = check.params
         mode = (rec.get("payload") or {}).get("thresholds") or DEFAULT_THRESHOLD_MODE
 
-        def work(progress):
-            out = actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
-            job_end_report(actx.svc, params, mode)  # the result strip's report, computed here once
-            return out
+        def work(progress):  # the result strip's report follows from the server (result_report)
+            return actx.svc.run_closed_loop(params, progress, workers=workers, mode=mode)
     t0 = time.time()
     try:
         result = run_job(actx.records, job_id, work, set_progress)

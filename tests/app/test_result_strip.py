@@ -71,6 +71,16 @@ def _text(component) -> str:
     return str(component)
 
 
+def _strip(svc, params_data, reference=None):
+    """result_strip once its report is there: the first look starts its one computation."""
+    content, options, poll_off = result.result_strip(svc, params_data, reference or result.PREVIOUS, READY)
+    if poll_off is False:
+        result_report.wait_for_reports(300)
+        content, options, poll_off = result.result_strip(svc, params_data, reference or result.PREVIOUS, READY)
+    assert poll_off is True
+    return content, options, poll_off
+
+
 def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_previous_run(actx, env):
     params = dataclasses.replace(env.params, p_lim=0.7)
     held = params_store(params, "held-out")
@@ -80,6 +90,8 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     first = _run(actx, params, "held-out")
     second = _run(actx, params, "in-sample")
     assert first != second
+    for mode in ("held-out", "in-sample"):  # a Run job ends with its runs stored, as `tlac simulate` does
+        assert result_report.read_report(_fresh(env), params, mode) is None
 
     store, setup = Store(env.cache), default_setup()
     base = load_runs(store, setup, env.case_set.cases())
@@ -92,7 +104,7 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     assert direct["held-out"]["load_change_pct"] != direct["in-sample"]["load_change_pct"]
 
     # the in-sample set (run last): its reference is the held-out run before it
-    content, options, _ = result.result_strip(actx.svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
+    content, options, _ = _strip(actx.svc, params_store(params, "in-sample"))
     assert [o["value"] for o in options] == [result.PREVIOUS, first]
     rows = result.strip_rows(actx.svc.report(params, "in-sample", intervals=True),
                              actx.svc.preview(params, "in-sample").summary, actx.svc.report(params, "held-out"))
@@ -113,13 +125,13 @@ def test_the_strip_shows_the_report_the_prediction_and_the_change_against_the_pr
     assert f"{tower['value']:+.2f}" in text and f"{tower['change']:+.2f}" in text
 
     # the held-out set was run first: "previous" falls back to the latest other run; an explicit pick wins
-    content, _, _ = result.result_strip(actx.svc, held, result.PREVIOUS, READY)
+    content, _, _ = _strip(actx.svc, held)
     assert f"reference setup {second}" in _text(content)
-    content, _, _ = result.result_strip(actx.svc, held, second, READY)
+    content, _, _ = _strip(actx.svc, held, second)
     assert f"reference setup {second}" in _text(content)
 
 
-# ----------------------------------------------------------------------------- the report is made by the job
+# ----------------------------------------------------------------------------- the report follows the job
 def _fresh(env) -> Services:
     """The services of a new server process (nothing memoised) on the same store."""
     return Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
@@ -140,38 +152,23 @@ def bootstraps(monkeypatch):
     return calls
 
 
-def test_the_run_job_stores_the_report_and_a_page_only_reads_it(actx, env, bootstraps):
-    params = dataclasses.replace(env.params, p_lim=0.7)
-    if actx.svc.closed_loop(params, "in-sample") is None:
-        pytest.skip("needs the runs of the strip test above (run the module)")
-    for mode in ("in-sample", "held-out"):  # both sets were run by the job, which stored their reports
-        stored = result_report.read_report(_fresh(env), params, mode)
-        assert stored is not None and result_report.report_file(actx.svc, params, mode).is_file()
-        computed = actx.svc.report(params, mode, intervals=True)  # this process's own, memoised by the job
-        assert stored == json.loads(json.dumps(computed, default=lambda v: v.item()))  # the whole report
-    svc, before = _fresh(env), len(bootstraps)
-    for _ in range(2):  # two page loads of a new server: no bootstrap, the stored report's numbers
-        content, _, poll_off = result.result_strip(svc, params_store(params, "in-sample"), result.PREVIOUS, READY)
-        assert poll_off is True
-    assert [n for n in bootstraps[before:] if n] == []
-    tower = result_report.read_report(svc, params, "in-sample")["load_change_pct"]["tower_fa"]["p0.01"]
-    assert f"{tower:+.2f}" in _text(content) and "reference setup" in _text(content)
-
-
-def test_a_set_run_elsewhere_gets_its_report_once_in_the_background(actx, env, bootstraps):
+def test_a_set_whose_runs_are_stored_gets_its_report_once_in_the_background(actx, env, bootstraps):
     params = dataclasses.replace(env.params, p_lim=0.7)
     if actx.svc.closed_loop(params, "held-out") is None:
         pytest.skip("needs the runs of the strip test above (run the module)")
     path = result_report.report_file(actx.svc, params, "held-out")
-    path.unlink()  # as if the runs came from `tlac simulate` on the command line
+    path.unlink()  # runs stored by a job or by `tlac simulate`, no report yet
     held = params_store(params, "held-out")
     svc = _fresh(env)
     content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
     assert "computing its result once" in content and poll_off is False  # the page polls
     result.result_strip(svc, held, result.PREVIOUS, READY)  # a poll while it runs starts nothing more
-    result_report.wait_for_reports(120)
+    result_report.wait_for_reports(300)
     content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
     assert poll_off is True and "closed loop [%]" in _text(content) and path.is_file()
+    computed = svc.report(params, "held-out", intervals=True)  # this process's own, memoised by the thread
+    assert result_report.read_report(_fresh(env), params, "held-out") == json.loads(
+        json.dumps(computed, default=lambda v: v.item()))  # the stored file is the whole report
     for _ in range(2):  # later page loads, in this server and in a new one, read the file
         result.result_strip(svc, held, result.PREVIOUS, READY)
         result.result_strip(_fresh(env), held, result.PREVIOUS, READY)
