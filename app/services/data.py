@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import multiprocessing
 import os
 from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +44,7 @@ from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError
 from tlac_core.simulation.cases import CaseSet, resolve_case_set
-from tlac_core.simulation.runner import DEFAULT_BATCH
+from tlac_core.simulation.runner import DEFAULT_BATCH, process_pool
 from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store
 from tlac_core.workflow.evaluation import THRESHOLD_MODES, check_disjoint, held_out_cases, seeds_of, setup_covering
@@ -127,7 +125,7 @@ def _executor(workers: int):
     if workers <= 1:
         yield None
         return
-    ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    ex = process_pool(workers)
     try:
         yield ex
     except BaseException:  # a cancel or a timeout: stop now, not after the batches under way

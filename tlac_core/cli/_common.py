@@ -62,10 +62,9 @@ def make_executor(kind: str, workers: int | None, scheduler: str | None = None):
         yield None
         return
     if kind == "process":
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from tlac_core.simulation.runner import process_pool
 
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with process_pool(n) as ex:
             yield ex
         return
     try:

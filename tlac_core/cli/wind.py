@@ -12,6 +12,7 @@ import argparse
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,8 +21,9 @@ from tlac_core.cli._output import print_json
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError, field_specs, from_dict
-from tlac_core.wind import WindField, box_path, case_sigma, length_scale_for, rotor_average, summarize, unit_box
-from tlac_core.wind.boxes import case_seed, load_cached
+
+if TYPE_CHECKING:
+    from tlac_core.wind import WindField
 
 
 def _rotor() -> tuple[float, float]:
@@ -113,6 +115,10 @@ def wind_report(case: Case, box: BoxConfig, cache_dir, field_out: list | None = 
     """The figures ``tlac wind`` prints, as a dict (SI units; the keys carry them). The box is the
     case's own (seed rule :func:`~tlac_core.wind.boxes.case_seed`); ``field_out``, a list, gets
     the case's :class:`WindField` appended."""
+    # imported here: every `tlac` command builds this module's parser, and these pull in scipy.fft
+    from tlac_core.wind import WindField, box_path, case_sigma, length_scale_for, rotor_average, summarize, unit_box
+    from tlac_core.wind.boxes import case_seed, load_cached
+
     hub_height, diameter = _rotor()
     try:
         box.check_covers(case.wind_speed, case.duration, diameter)

@@ -70,16 +70,19 @@ class Recorder:
 
     def result(self) -> dict[str, np.ndarray]:
         """Decimated channels (n_cases, n_out) as float32; angles wrapped to [0, 2 pi) after the
-        averaging (averaging wrapped angles across the wrap would be wrong)."""
-        out = self.acc / np.maximum(self.weight, 1e-12)[:, None, None]
+        averaging (averaging wrapped angles across the wrap would be wrong). Call once: the
+        accumulators are divided in place."""
+        # in place and one float32 copy per channel: a 90 MB temporary cost 0.5 s of page faults
+        out = self.acc
+        out /= np.maximum(self.weight, 1e-12)[:, None, None]
         if self.d > 1:
             for k, values in self.edges.items():
                 out[k] = values
-        res = {name: np.ascontiguousarray(out[:, i, :].T) for i, name in enumerate(self.names)}
         for name in WRAPPED_CHANNELS:
-            if name in res:
-                res[name] = np.mod(res[name], 2.0 * np.pi)
-        return {name: v.astype(np.float32) for name, v in res.items()}
+            if name in self.names:
+                i = self.names.index(name)
+                out[:, i, :] = np.mod(out[:, i, :], 2.0 * np.pi)
+        return {name: np.ascontiguousarray(out[:, i, :].T, dtype=np.float32) for i, name in enumerate(self.names)}
 
 
 def _torque_lag(q0: np.ndarray, q_ref: np.ndarray, tau: float, dt: float) -> np.ndarray:

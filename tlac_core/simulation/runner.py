@@ -25,11 +25,12 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import math
+import multiprocessing
 import os
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,7 +45,7 @@ from tlac_core.simulation.result import SimulationResult
 from tlac_core.simulation.setup import Setup
 from tlac_core.wind.field import WindField
 
-__all__ = ["run_batch", "run_cases", "run_case_sets", "RunSummary", "DEFAULT_BATCH"]
+__all__ = ["run_batch", "run_cases", "run_case_sets", "process_pool", "RunSummary", "DEFAULT_BATCH"]
 
 #: Cases per task. Fixed, so that every executor runs the same batches.
 DEFAULT_BATCH = 18
@@ -108,6 +109,20 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
                                                                                          cache)
     return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress,
                     compiled=setup.compiled_stages)
+
+
+def _worker_ready() -> None:
+    """Pool initializer: nothing to do; unpickling it in a new process imports this module, the
+    engine and the kernels' modules, which is the point (see :func:`process_pool`)."""
+
+
+def process_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes, started now: each imports the simulation (about
+    0.5 s) while the caller still sets up its run, instead of after its first submit."""
+    ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_ready)
+    for _ in range(workers):  # one process is spawned per submit that finds no idle worker
+        ex.submit(int)
+    return ex
 
 
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,

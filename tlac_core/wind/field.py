@@ -171,6 +171,11 @@ class WindField:
         """Vertical node coordinates of the box, relative to the hub [m] (nz,)."""
         return (np.arange(self.box.nz) - (self.box.nz - 1) / 2.0) * self.box.dz
 
+    def node_box(self, b: int) -> np.ndarray:
+        """Unit box ``b`` node-major, float32 (nx, ny, nz, 3) [-], C-ordered (read-only when it is
+        the cache file's memory map)."""
+        return self._boxes[b]
+
     def unit_component(self, b: int, c: int) -> np.ndarray:
         """View (nx, ny, nz) of component ``c`` (0 u, 1 v, 2 w) of unit box ``b`` [-]."""
         return self._boxes[b][..., c]

@@ -123,15 +123,14 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
     y, z = field.y_nodes, field.z_nodes
     mask = disk_mask(y, z, radius)
     w = linear_shear_weights(y[:, None], z[None, :], mask)
-    wmat = w.reshape(3, -1).T.copy()  # (ny*nz, 3)
+    points = np.flatnonzero(mask)  # the weights are exactly 0 elsewhere: skipping them changes no bit
+    wmat = np.ascontiguousarray(w.reshape(3, -1).T[points])  # (n_points, 3)
     nx = field.box.nx
     fits = np.empty((field.n_boxes, 2, nx, 3))
     for b in range(field.n_boxes):
-        for c in (0, 1):
-            comp = field.unit_component(b, c)
-            # compiled, not BLAS: a threaded sgemm sums in an order that depends on its thread
-            # count, and runs of one case must agree bit for bit on every executor
-            _fit_planes(comp.reshape(nx, -1), wmat, fits[b, c])
+        # compiled, not BLAS: a threaded sgemm sums in an order that depends on its thread
+        # count, and runs of one case must agree bit for bit on every executor
+        _fit_planes(field.node_box(b).reshape(nx, -1, 3), points, wmat, fits[b])
     zz = np.broadcast_to(z[None, :], mask.shape)
     mean_fit = np.stack([np.tensordot(w, field.profile_factor(zz, c), axes=([1, 2], [0, 1]))
                          for c in range(field.n_cases)])
@@ -140,20 +139,22 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
 
 
 @numba.njit(cache=True, nogil=True)
-def _fit_planes(planes, wmat, out):
-    """out[i, :] = sum_k planes[i, k] wmat[k, :] in float64, in a fixed order."""
-    for i in range(planes.shape[0]):
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for k in range(planes.shape[1]):
-            v = np.float64(planes[i, k])
-            a0 += v * wmat[k, 0]
-            a1 += v * wmat[k, 1]
-            a2 += v * wmat[k, 2]
-        out[i, 0] = a0
-        out[i, 1] = a1
-        out[i, 2] = a2
+def _fit_planes(nodes, points, wmat, out):
+    """out[c, i, :] = sum over k of nodes[i, points[k], c] wmat[k, :] for c = 0, 1 (u, v) in
+    float64, in a fixed order; ``nodes`` (nx, ny nz, 3) node-major."""
+    for i in range(nodes.shape[0]):
+        for c in range(2):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            for k in range(points.shape[0]):
+                v = np.float64(nodes[i, points[k], c])
+                a0 += v * wmat[k, 0]
+                a1 += v * wmat[k, 1]
+                a2 += v * wmat[k, 2]
+            out[c, i, 0] = a0
+            out[c, i, 1] = a1
+            out[c, i, 2] = a2
 
 
 def rotor_average(field: WindField, times, radius: float) -> LinearShear:
