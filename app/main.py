@@ -94,7 +94,7 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     _secure(app, settings)
     app.tlac_services, app.tlac_jobs, app.tlac_celery, app.tlac_context = svc, records, celery_app, actx
     if settings.warm_up and services is None:
-        start_warm_up(svc)
+        start_warm_up(svc, busy=lambda: bool(records.active()))
     return app
 
 

@@ -451,7 +451,7 @@ class Services(HistoryMixin, ImportedMixin):
     def warm_up(self, stage: str = "all") -> None:
         """Compute ahead what the views need: ``preview`` the baseline runs and the default
         preview, ``estimation`` the first tab's results, ``rest`` the other tabs' baseline
-        results, or ``all``."""
+        results (``separation`` and ``exceedance``, the slowest, on their own), or ``all``."""
         try:
             self.baseline()
             self.threshold_baseline()
@@ -463,7 +463,8 @@ class Services(HistoryMixin, ImportedMixin):
         if stage in ("estimation", "all"):
             self.coherence()
             self.estimation_errors()
-        if stage in ("rest", "all"):
+        if stage in ("separation", "rest", "all"):
             self.closed_loop_status(params)
             self.separation()
+        if stage in ("exceedance", "rest", "all"):
             self._curves_of("baseline", self.baseline())

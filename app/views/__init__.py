@@ -10,6 +10,7 @@ import dataclasses
 import logging
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 __all__ = ["AppContext", "CONTEXTS", "context_for", "register_all", "figure_builders", "prebuild_first_view",
@@ -20,6 +21,7 @@ log = logging.getLogger("tlac.app")
 #: the other tabs' results are prepared this long after the first view's, so that they do not
 #: compete for the CPU with the first page load
 REST_DELAY_S = 4.0
+BUSY_POLL_S = 1.0  #: how often a waiting warm-up looks whether the job ended [s]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -65,23 +67,27 @@ def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
             guarded(thunk)
 
 
-def _warm_up(svc) -> None:
+def _warm_up(svc, busy: Callable[[], bool]) -> None:
     try:
-        for stage in ("preview", "estimation"):  # in the order the page shows them
+        for stage in ("preview", "estimation", "separation", "exceedance"):  # in the order the page shows them
+            while busy():  # a job's workers use every core: computing beside them made a Run 2x slower
+                time.sleep(BUSY_POLL_S)
             svc.warm_up(stage)
-            prebuild_first_view(svc, (stage,))
-        time.sleep(REST_DELAY_S)
-        svc.warm_up("rest")
+            if stage in ("preview", "estimation"):
+                prebuild_first_view(svc, (stage,))
+                if stage == "estimation":
+                    time.sleep(REST_DELAY_S)
     except Exception:  # the page shows the same error when it asks for the data
         log.exception("warm-up failed")
 
 
-def start_warm_up(svc) -> threading.Thread:
+def start_warm_up(svc, busy: Callable[[], bool] = lambda: False) -> threading.Thread:
     """Load the baseline runs and build the first view (preview strip, estimation tab) in a
     daemon thread, then the other tabs' baseline results, so that the first page and tab switches
-    are quick. (The image renderer, a headless Chromium that takes seconds to start, is left to
-    the first PNG/SVG export: started here it would take the CPU from the page.)"""
-    thread = threading.Thread(target=_warm_up, args=(svc,), name="tlac-warm-up", daemon=True)
+    are quick; each step waits while ``busy()`` (a job runs). (The image renderer, a headless
+    Chromium that takes seconds to start, is left to the first PNG/SVG export: started here it
+    would take the CPU from the page.)"""
+    thread = threading.Thread(target=_warm_up, args=(svc, busy), name="tlac-warm-up", daemon=True)
     thread.start()
     return thread
 

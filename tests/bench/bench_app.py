@@ -16,7 +16,7 @@ Figures and targets:
 - ``job_s`` vs ``cli_s``: the closed-loop re-run of the set with the same new TLAC parameters
   through the dashboard's background job (Run click to "done" in the browser) and through
   ``tlac simulate --controller tlac`` (both in one process, on fresh copies of the baseline
-  store). Target: job within 1.5x the CLI.
+  store). Target: job within 1.2x the CLI (issue 13).
 
 The reference baseline runs come from ``$TLAC_BENCH_CACHE`` (default: the project's store when it
 holds them, else /tmp/tlac-bench-reference, built there once with ``tlac simulate``, not timed).
@@ -272,6 +272,6 @@ def main() -> dict:
         out["job_over_cli"] = out["job_s"] / out["cli_s"]
         print(f"closed-loop re-run of {set_name}: background job {out['job_s']:.1f} s (worker "
               f"{out['job_worker_s']:.1f} s) vs CLI {out['cli_s']:.1f} s ({out['cli_run_s']:.1f} s in run_cases): "
-              f"ratio {out['job_over_cli']:.2f}; target <= 1.5", flush=True)
+              f"ratio {out['job_over_cli']:.2f}; target <= 1.2", flush=True)
         browser.close()
     return out
