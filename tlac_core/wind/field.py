@@ -115,6 +115,11 @@ class WindField:
         self._box_shape = np.array(shape[1:], dtype=np.intp)
         self._precompute()
 
+    def __setstate__(self, state: dict) -> None:
+        """Unpickled or deep-copied: the boxes are new arrays, so are their addresses."""
+        self.__dict__.update(state)
+        self._box_address = np.array([a.ctypes.data for a in self._boxes], dtype=np.intp)
+
     def _precompute(self) -> None:
         self._cos = np.cos(self.direction)
         self._sin = np.sin(self.direction)

@@ -4,6 +4,7 @@ clamping, the mean profile and the wind direction with the DESIGN.md sign conven
 import gc
 import math
 import mmap
+import pickle
 
 import numpy as np
 import pytest
@@ -225,3 +226,9 @@ def test_sampling_does_not_depend_on_the_callers_references_to_the_boxes():
     junk = [np.full((3, 16, 6, 6), 1e6, np.float32) for _ in range(8)]  # reuse any freed memory
     again = field.sample(3.0, np.zeros_like(y), y, 0.5 * y)
     assert junk and all(np.array_equal(a, b) for a, b in zip(expected, again, strict=True))
+    copied = pickle.loads(pickle.dumps(field))  # new arrays, new addresses
+    del field
+    gc.collect()
+    junk += [np.full((3, 16, 6, 6), 1e6, np.float32) for _ in range(8)]
+    again = copied.sample(3.0, np.zeros_like(y), y, 0.5 * y)
+    assert all(np.array_equal(a, b) for a, b in zip(expected, again, strict=True))
