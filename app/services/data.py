@@ -152,6 +152,8 @@ class Services(HistoryMixin, ImportedMixin):
     def __init__(self, cache_dir: str | os.PathLike | None = None, case_set: str = "reference", *,
                  threshold_set: CaseSet | str | None = None, n_boot: int = 200):
         self.cache_dir = resolve_cache_dir(cache_dir)
+        #: what builds the same services in another process (the result report's)
+        self.init_args = (str(self.cache_dir), case_set, threshold_set, int(n_boot))
         self.store = Store(self.cache_dir)
         self.case_set = resolve_case_set(case_set)
         self.case_set_name = case_set

@@ -2,7 +2,7 @@
 
 The strip shows the evaluated report of a set's closed-loop runs (tlac_core's tlac_report with
 its 90 % paired-seed bootstrap intervals, ``n_boot`` resamples: 10-40 s on this 2-core machine).
-It is computed once per set, after the runs, from a background thread of the server
+It is computed once per set, after the runs, in a report process of the server
 (:func:`request_report`, started by the page's first look at a set whose runs are all stored,
 however they were made: a Run job, ``tlac simulate`` on the command line, an older app), and
 stored as JSON under ``<store>/reports/``; the page polls until it is there and from then on only
@@ -17,10 +17,11 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import multiprocessing
 import os
 import threading
 import uuid
-from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,8 @@ READY, COMPUTING, NOT_RUN, FAILED = "ready", "computing", "not run", "failed"
 
 _lock = threading.Lock()
 _threads: dict[str, threading.Thread] = {}
+_pool: ProcessPoolExecutor | None = None
+started: list[str] = []  #: the report files whose computation this process started, in order
 _memory: dict[str, dict] = {}  #: reports of a store that cannot be written, per file name
 _failed: dict[str, str] = {}  #: why a background computation failed (not retried in this process)
 
@@ -91,35 +94,61 @@ def finish_report(svc, params, mode: str) -> dict | None:
     return json.loads(text)  # exactly what a reader of the file gets
 
 
-def request_report(svc, params, mode: str, on_done: Callable[[], None] | None = None) -> tuple[str, str]:
+def _compute(init: tuple, params, mode: str) -> tuple[str, object]:
+    """Task of the report process: ("ok", the report or None) of ``params`` from services built
+    as the server's were (``init``: Services.init_args), or ("failed", why)."""
+    from app.services.data import Services
+
+    cache_dir, case_set, threshold_set, n_boot = init
+    try:
+        svc = Services(cache_dir, case_set, threshold_set=threshold_set, n_boot=n_boot)
+        return "ok", finish_report(svc, params, mode)
+    except (BaselineMissing, ConfigError, StoreError) as err:
+        return "failed", str(err)
+
+
+def _report_process() -> ProcessPoolExecutor:
+    """The one process (spawned on first use) that computes reports, one after another: the
+    bootstrap holds the GIL for tens of seconds, which in a server thread stalled the page's
+    callbacks (History took over 30 s after two Runs)."""
+    global _pool
+    with _lock:
+        if _pool is None:
+            _pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+        return _pool
+
+
+def request_report(svc, params, mode: str) -> tuple[str, str]:
     """(state, detail): READY when the report is stored; NOT_RUN when the closed-loop runs are
     not all stored; FAILED (detail: why) when its computation failed in this process; else
-    COMPUTING, with one background computation per report started (``on_done`` is called after
-    it)."""
+    COMPUTING, with one background computation per report started (in the report process,
+    watched by a thread of this one)."""
     if read_report(svc, params, mode) is not None:
         return READY, ""
     if svc.closed_loop_status(params, mode)[0]:
         return NOT_RUN, ""
-    name = report_file(svc, params, mode).name
+    path = report_file(svc, params, mode)
+    name = path.name
     if name in _failed:
         return FAILED, _failed[name]
 
     def work():
         try:
-            finish_report(svc, params, mode)
-        except (BaselineMissing, ConfigError, StoreError) as err:
-            _failed[name] = str(err)
-        except Exception as err:  # a bug: say so on the page instead of computing forever
+            state, value = _report_process().submit(_compute, svc.init_args, params, mode).result()
+            if state == "failed":
+                _failed[name] = str(value)
+            elif value is not None and not path.is_file():  # a read-only store: keep it here
+                _memory[name] = value
+        except Exception as err:  # a bug or a killed process: say so on the page instead of computing forever
             log.exception("result report %s failed", name)
             _failed[name] = f"{type(err).__name__}: {err}"
         finally:
             with _lock:
                 _threads.pop(name, None)
-            if on_done is not None:
-                on_done()
 
     with _lock:
         if name not in _threads:
+            started.append(name)
             _threads[name] = threading.Thread(target=work, name=f"tlac-report-{name[:12]}", daemon=True)
             _threads[name].start()
     return COMPUTING, ""

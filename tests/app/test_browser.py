@@ -207,15 +207,15 @@ def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Pag
     expect(page.locator(f"#{ids.Ids.CANCEL}")).to_be_enabled()
     page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
     assert page.locator(f"#{ids.Ids.PROGRESS}").get_attribute("max") == "8"
-    _wait_done(page, timeout=240_000)  # the job ends with the result strip's report (200 bootstrap resamples)
+    _wait_done(page, timeout=240_000)  # the job ends when the runs are stored
     page.wait_for_function(
         "() => { const g = document.querySelector('#fig-exceedance .js-plotly-plot'); "
         "return g && g.data && g.data.some(t => (t.name || '').includes('TLAC')); }", timeout=20_000)
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("stored")
     _wait_figure(page, "load-change")
     strip = page.locator(f"#{ids.Ids.RESULT_STRIP}")  # the result next to Run
-    # (the report was computed by the job: the strip only reads it)
-    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=30_000)
+    # (the report follows, from the server's report process: 200 bootstrap resamples)
+    expect(strip).to_contain_text("tower-bottom fore-aft extreme, p = 0.01", timeout=240_000)
     expect(strip).to_contain_text("90 % interval")
     expect(strip).to_contain_text("preview predicts")
     expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_have_text("")  # "Started: …" is gone

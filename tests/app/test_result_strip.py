@@ -153,26 +153,30 @@ def bootstraps(monkeypatch):
 
 
 def test_a_set_whose_runs_are_stored_gets_its_report_once_in_the_background(actx, env, bootstraps):
+    """The first look starts one computation, in the report process (none in this one, whose
+    callbacks it would stall); polls and later page loads, of this server or a new one, start
+    none and read the stored file, which is the whole report."""
     params = dataclasses.replace(env.params, p_lim=0.7)
     if actx.svc.closed_loop(params, "held-out") is None:
         pytest.skip("needs the runs of the strip test above (run the module)")
     path = result_report.report_file(actx.svc, params, "held-out")
     path.unlink()  # runs stored by a job or by `tlac simulate`, no report yet
     held = params_store(params, "held-out")
-    svc = _fresh(env)
+    svc, before = _fresh(env), len(result_report.started)
     content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
     assert "computing its result once" in content and poll_off is False  # the page polls
     result.result_strip(svc, held, result.PREVIOUS, READY)  # a poll while it runs starts nothing more
     result_report.wait_for_reports(300)
     content, _, poll_off = result.result_strip(svc, held, result.PREVIOUS, READY)
     assert poll_off is True and "closed loop [%]" in _text(content) and path.is_file()
-    computed = svc.report(params, "held-out", intervals=True)  # this process's own, memoised by the thread
-    assert result_report.read_report(_fresh(env), params, "held-out") == json.loads(
-        json.dumps(computed, default=lambda v: v.item()))  # the stored file is the whole report
     for _ in range(2):  # later page loads, in this server and in a new one, read the file
         result.result_strip(svc, held, result.PREVIOUS, READY)
         result.result_strip(_fresh(env), held, result.PREVIOUS, READY)
-    assert [n for n in bootstraps if n] == [20]  # one evaluated report with intervals, once
+    assert result_report.started[before:] == [path.name]  # one computation
+    assert [n for n in bootstraps if n] == []  # and not in this process
+    computed = svc.report(params, "held-out", intervals=True)  # the same report, computed here on its own
+    assert result_report.read_report(_fresh(env), params, "held-out") == json.loads(
+        json.dumps(computed, default=lambda v: v.item()))
 
 
 # ----------------------------------------------------------------------------- the views after the runs

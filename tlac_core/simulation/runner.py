@@ -28,6 +28,7 @@ import math
 import multiprocessing
 import os
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -112,8 +113,17 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
 
 
 def _worker_ready() -> None:
-    """Pool initializer: nothing to do; unpickling it in a new process imports this module, the
-    engine and the kernels' modules, which is the point (see :func:`process_pool`)."""
+    """Pool initializer. Unpickling it in a new process imports this module, the engine and the
+    kernels' modules (see :func:`process_pool`); and a watchdog ends the worker once its parent is
+    gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever)."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="tlac-parent-watch", daemon=True).start()
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
