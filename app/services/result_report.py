@@ -17,7 +17,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import multiprocessing
 import os
 import threading
 import uuid
@@ -28,6 +27,7 @@ import numpy as np
 
 from app.services.errors import BaselineMissing
 from tlac_core.schema import ConfigError
+from tlac_core.simulation.runner import process_pool
 from tlac_core.store import StoreError
 
 __all__ = ["REPORT_DIR", "report_file", "read_report", "finish_report", "request_report", "wait_for_reports",
@@ -114,7 +114,7 @@ def _report_process() -> ProcessPoolExecutor:
     global _pool
     with _lock:
         if _pool is None:
-            _pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+            _pool = process_pool(1)  # (its worker ends when the server is killed)
         return _pool
 
 

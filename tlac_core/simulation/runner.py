@@ -116,7 +116,8 @@ def _worker_ready() -> None:
     """Pool initializer. Unpickling it in a new process imports this module, the engine and the
     kernels' modules (see :func:`process_pool`); and a watchdog ends the worker once its parent is
     gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever)."""
-    parent = os.getppid()
+    spawner = multiprocessing.parent_process()  # its pid was recorded at the spawn (the parent may be gone now)
+    parent = spawner.pid if spawner is not None else os.getppid()
 
     def watch() -> None:
         while os.getppid() == parent:
