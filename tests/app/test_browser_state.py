@@ -47,7 +47,8 @@ def test_the_url_holds_the_panel_and_a_link_restores_it(page: Page, live_app, er
         other.close()
 
 
-def test_a_page_reloaded_mid_run_reattaches_and_can_cancel(page: Page, live_app, errors, browser):  # noqa: F811
+def test_a_page_reloaded_mid_run_reattaches_and_can_cancel(page: Page, long_app, errors, browser):  # noqa: F811
+    live_app = long_app  # (a job of the small set's 200 s cases ends before the reloaded page is drawn)
     _open(page, live_app.url)
     _set(page, "p_lim", 0.62)
     expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
@@ -90,8 +91,9 @@ def test_a_second_tab_run_is_refused_and_the_message_clears_when_the_first_ends(
 
 @pytest.fixture(scope="module")
 def long_app(tmp_path_factory):
-    """``tlac app`` on the small set at 600 s per case with one job worker: a job of several
-    seconds (the small set's 200 s cases now run in about a second, too short to watch)."""
+    """``tlac app`` on the small set at 1200 s per case with one job worker: a job of about ten
+    seconds (the small set's 200 s cases now run in about a second, too short to watch or to
+    reload a page in)."""
     import dataclasses
 
     from tests.app.conftest import SMALL_SET, SMALL_THRESHOLD_SET, start_app, stop_app, threshold_file_of
@@ -102,14 +104,14 @@ def long_app(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("tlac-long")
     cache, set_file = root / "cache", root / "long.toml"
-    sets = [dataclasses.replace(cs, name=cs.name + "-long", duration=600.0) for cs in (SMALL_SET, SMALL_THRESHOLD_SET)]
+    sets = [dataclasses.replace(cs, name=cs.name + "-long", duration=1200.0) for cs in (SMALL_SET, SMALL_THRESHOLD_SET)]
     set_file.write_text(dump_toml(sets[0]), encoding="utf-8")
     threshold_file_of(set_file).write_text(dump_toml(sets[1]), encoding="utf-8")
     for cs in sets:
         ensure_runs(Store(cache), default_setup(), cs.cases(), cache_dir=cache)
     proc, url = start_app(cache, set_file, root / "server.log", "--job-workers", "1")
     try:
-        yield SimpleNamespace(url=url)
+        yield SimpleNamespace(url=url, cache=cache)
     finally:
         stop_app(proc)
 
