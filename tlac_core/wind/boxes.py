@@ -14,9 +14,9 @@ Files are read with ``np.load(mmap_mode="r")``: a second request is a file read 
 share the pages. A file holds the box node-major, float32 (nx, ny, nz, 3) with u, v, w of a node
 side by side (the layout the wind sampler reads in place, a corner's three components in one
 cache line); readers get the (3, nx, ny, nz) view of it. A file in the component-major layout
-written before is rewritten node-major on first read. Writes are atomic (temporary file in the same directory, fsync,
-``os.replace``), so a reader never sees a partial box; a file that does not load or has the wrong
-shape is deleted and regenerated.
+written before is rewritten node-major on first read. Writes are atomic (temporary file in the
+same directory, fsync, ``os.replace``), so a reader never sees a partial box; a file that does
+not load or has the wrong shape is deleted and regenerated.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from tlac_core.schema import ConfigError, canonical_json
 from tlac_core.wind.mann import GENERATOR_VERSION, MannTensor, length_scale_for
 
 __all__ = ["box_key", "box_path", "case_seed", "case_boxes", "unit_box", "unit_boxes", "iter_unit_boxes",
-           "load_cached", "save_box"]
+           "load_cached", "save_box", "node_major", "component_view"]
 
 #: Tag of the seed rule (part of the hashed text: a new rule gives new fields).
 SEED_RULE = "tlac-case-seed-1"
@@ -89,21 +89,32 @@ def box_path(box: BoxConfig, seed: int, hub_height: float, cache_dir: Path) -> P
     return wind_dir(Path(cache_dir)) / name
 
 
+def node_major(unit: np.ndarray) -> np.ndarray:
+    """Unit box ``unit`` (3, nx, ny, nz) node-major: float32 (nx, ny, nz, 3), C-ordered; no copy
+    when ``unit`` is the :func:`component_view` of such an array (a cached box)."""
+    return np.ascontiguousarray(np.moveaxis(unit, 0, -1), dtype=np.float32)
+
+
+def component_view(nodes: np.ndarray) -> np.ndarray:
+    """The (3, nx, ny, nz) view of a node-major box ``nodes`` (nx, ny, nz, 3) (no copy)."""
+    return np.moveaxis(nodes, -1, 0)
+
+
 def load_cached(path: Path, box: BoxConfig) -> np.ndarray | None:
     """The cached box at ``path`` (a (3, nx, ny, nz) view of the file's read-only memory map), or
-    None when absent. A file that fails
-    to load or has the wrong shape or dtype is deleted (it will be regenerated)."""
+    None when absent. A file that fails to load or has the wrong shape or dtype is deleted (it
+    will be regenerated)."""
     if not path.exists():
         return None
     try:
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
         if arr.dtype == np.float32 and arr.shape == (box.nx, box.ny, box.nz, 3):
-            return np.moveaxis(arr, -1, 0)
+            return component_view(arr)
         if arr.dtype == np.float32 and arr.shape == (3, box.nx, box.ny, box.nz):  # the layout before
             try:
                 save_box(path, arr)
             except OSError:  # a read-only cache: serve a node-major copy
-                return np.moveaxis(np.ascontiguousarray(np.moveaxis(arr, 0, -1)), -1, 0)
+                return component_view(node_major(arr))
             del arr
             return load_cached(path, box)
     except (OSError, ValueError, EOFError):
@@ -116,7 +127,7 @@ def load_cached(path: Path, box: BoxConfig) -> np.ndarray | None:
 def save_box(path: Path, array: np.ndarray) -> None:
     """Write the unit box ``array`` (3, nx, ny, nz) to ``path`` node-major (see the module
     docstring), atomically (see :func:`tlac_core.paths.write_atomically`)."""
-    nodes = np.ascontiguousarray(np.moveaxis(array, 0, -1), dtype=np.float32)
+    nodes = node_major(array)
     write_atomically(path, lambda fh: np.save(fh, nodes, allow_pickle=False))
 
 

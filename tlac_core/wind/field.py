@@ -22,7 +22,7 @@ from numba.extending import intrinsic
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
-from tlac_core.wind.boxes import case_boxes
+from tlac_core.wind.boxes import case_boxes, component_view, node_major
 from tlac_core.wind.deterministic import ALPHA, N_TERMS, deterministic_table
 
 __all__ = ["WindField"]
@@ -108,7 +108,7 @@ class WindField:
             if tuple(unit.shape) != shape:
                 raise ConfigError("boxes", f"array of shape {tuple(unit.shape)}", f"unit boxes of shape {shape}")
             # a cached box is a view of its node-major file (no copy); other arrays are copied
-            self._boxes.append(np.ascontiguousarray(np.moveaxis(unit, 0, -1), dtype=np.float32))
+            self._boxes.append(node_major(unit))
         # the kernels read the boxes through their data addresses (one array per box, any number of
         # boxes, no copy); self._boxes keeps them alive as long as the field
         self._box_address = np.array([a.ctypes.data for a in self._boxes], dtype=np.intp)
@@ -222,7 +222,7 @@ class WindField:
 def _zero_box(box: BoxConfig) -> np.ndarray:
     """An all-zero unit box (3, nx, ny, nz), viewing a node-major array: the field takes it without
     a copy, and its pages stay the kernel's shared zero page (never written)."""
-    return np.moveaxis(np.zeros((box.nx, box.ny, box.nz, 3), np.float32), -1, 0)
+    return component_view(np.zeros((box.nx, box.ny, box.nz, 3), np.float32))
 
 
 @intrinsic
