@@ -1,7 +1,8 @@
 """Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC,
-with the Python stages (the previous path), the compiled stages, and the compiled stages with the
-compiled plant step (the default path, tlac_core/simulation/compiled_step.py: kernels and RK4 in
-one call, timed as one category) side by side.
+with the Python stages (the first path), the compiled stages, the compiled stages with the
+compiled plant step (tlac_core/simulation/compiled_step.py: kernels and RK4 in one call, timed as
+one category), and the whole loop compiled (the default path,
+tlac_core/simulation/compiled_loop.py: no category inside it) side by side.
 
 Every callable the time loop uses is wrapped with a CPU-time accumulator (``time.thread_time``:
 this thread's CPU seconds, so other processes on a shared machine distort it less than wall time;
@@ -55,9 +56,10 @@ def _tlac_setup(setup):
     return TlacSetup(**base, tlac=TlacParams(), thresholds=thr, cutoff=0.05)
 
 
-def profile(setup, cases, cache, compiled_step: bool = False) -> dict:
+def profile(setup, cases, cache, compiled_step: bool = False, whole_loop: bool = False) -> dict:
     """Seconds per category for one simulate() call on ``cases``; with ``compiled_step`` the
-    plant's part of a step is one compiled call, timed as one category."""
+    plant's part of a step is one compiled call, timed as one category; with ``whole_loop`` too,
+    the compiled stages and the plant run in one compiled loop."""
     acc: dict[str, float] = {}
     model = setup.model()
     field = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
@@ -75,12 +77,14 @@ def profile(setup, cases, cache, compiled_step: bool = False) -> dict:
     engine.Recorder.add = _timed(acc, "recorder", original_add)
     try:
         t0, w0 = time.thread_time(), time.perf_counter()
-        res = engine.simulate(model, field, stages, setup.sim, DURATION, x0, q0, compiled=compiled_step)
+        res = engine.simulate(model, field, stages, setup.sim, DURATION, x0, q0, compiled=compiled_step,
+                              whole_loop=whole_loop)
         total, wall = time.thread_time() - t0, time.perf_counter() - w0
     finally:
         engine.Recorder.add = original_add
         CompiledPlant.advance = original_advance
-    acc["RK4 and bookkeeping"] = total - sum(acc.values())
+    rest = "compiled loop (stages, recorder, plant)" if whole_loop else "RK4 and bookkeeping"
+    acc[rest] = total - sum(acc.values())
     acc["total"] = total
     acc["wall"] = wall
     assert np.all(np.isfinite(res.channels["rotor_speed"]))
@@ -96,11 +100,14 @@ def main() -> dict:
     runs = []
     for name, s0 in (("baseline", setup), ("tlac", _tlac_setup(setup))):
         for path in ("python", "compiled"):
-            runs.append((f"{name}, {path} stages", dataclasses.replace(s0, compiled_stages=path == "compiled"), False))
-        runs.append((f"{name}, compiled stages and step", dataclasses.replace(s0, compiled_stages=True), True))
-    for label, s, step in runs:
-        profile(s, cases[:1], cache, step)  # warm: numba loads, tables
-        acc = profile(s, cases, cache, step)
+            runs.append((f"{name}, {path} stages", dataclasses.replace(s0, compiled_stages=path == "compiled"), False,
+                         False))
+        compiled = dataclasses.replace(s0, compiled_stages=True)
+        runs.append((f"{name}, compiled stages and step", compiled, True, False))
+        runs.append((f"{name}, compiled loop", compiled, True, True))
+    for label, s, step, whole in runs:
+        profile(s, cases[:1], cache, step, whole)  # warm: numba loads, tables
+        acc = profile(s, cases, cache, step, whole)
         print(f"{label}: {N_CASES} cases x {DURATION:g} s, dt {setup.sim.dt:g} s, {n_steps} steps, "
               f"{acc['total']:.2f} CPU-s ({1e3 * acc['total'] / n_steps:.3f} ms per step of the batch; "
               f"{acc['wall']:.2f} s wall)")
@@ -111,6 +118,9 @@ def main() -> dict:
     for name in ("baseline", "tlac"):
         py, co = out[f"{name}, python stages"]["total"], out[f"{name}, compiled stages"]["total"]
         st = out[f"{name}, compiled stages and step"]["total"]
+        lo = out[f"{name}, compiled loop"]["total"]
         print(f"{name}: CPU time per step, python stages {1e3 * py:.3f} ms; compiled stages {1e3 * co:.3f} ms "
-              f"({py / co:.2f}x); compiled stages and step {1e3 * st:.3f} ms ({py / st:.2f}x the python-stage path)")
+              f"({py / co:.2f}x); compiled stages and step {1e3 * st:.3f} ms ({py / st:.2f}x the python-stage path); "
+              f"compiled loop {1e3 * lo:.3f} ms ({py / lo:.2f}x the python-stage path, {st / lo:.2f}x the step "
+              "by step)")
     return out

@@ -132,8 +132,23 @@ def derated_speed(p: BaselineParams, power_setpoint):
     """Speed reference [rad/s] of the speed-based strategy at ``power_setpoint`` (fraction of rated):
     Omega_rated P_sp^(1/3), the speed at which a cubic power law through the rated point (rated
     power at rated speed) delivers P_sp P_rated; clipped to [min_speed, rated_speed]."""
-    w = p.rated_speed * np.cbrt(np.maximum(np.asarray(power_setpoint, float), 0.0))
-    return np.clip(w, p.min_speed, p.rated_speed)
+    a = np.asarray(power_setpoint, dtype=float)
+    out = np.empty(a.size)
+    _speed_references(np.ascontiguousarray(a.reshape(-1)), p.rated_speed, p.min_speed, out)
+    return out.reshape(a.shape)[()]
+
+
+@numba.njit(cache=True, nogil=True)
+def speed_reference(power_setpoint, rated_speed, min_speed):
+    """:func:`derated_speed` of one case (scalars, compiled). The cube root is libm's in numpy-driven
+    and compiled code alike (numpy's own vectorised cbrt rounds differently, and by CPU)."""
+    return min(max(rated_speed * np.cbrt(max(power_setpoint, 0.0)), min_speed), rated_speed)
+
+
+@numba.njit(cache=True, nogil=True)
+def _speed_references(p_sp, rated_speed, min_speed, out):
+    for i in range(p_sp.size):
+        out[i] = speed_reference(p_sp[i], rated_speed, min_speed)
 
 
 def schedule_for(p: BaselineParams, efficiency: float, power_setpoint: float = 1.0,

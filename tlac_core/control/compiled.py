@@ -18,7 +18,7 @@ from tlac_core.control.baseline import (
     BaselineController,
     _kernel_constants,
     _limits_kernel,
-    derated_speed,
+    speed_reference,
 )
 from tlac_core.control.stage import Signals
 
@@ -26,7 +26,15 @@ __all__ = ["CompiledBaselineController"]
 
 
 class CompiledBaselineController(BaselineController):
-    """Engine stage, drop-in for BaselineController (same inputs, outputs and numbers)."""
+    """Engine stage, drop-in for BaselineController (same inputs, outputs and numbers).
+
+    The kernel interface as :class:`~tlac_core.estimation.compiled.CompiledWindEstimator`'s, with
+    two more inputs after ``kernel_inputs``: the power set-point and the pitch-gain factor (ones
+    when no stage writes them)."""
+
+    kernel_inputs = ("rotor_speed", "hub_wind_speed", "pitch")
+    kernel_outputs = ("pitch_reference", "generator_torque_reference", "filtered_rotor_speed", "min_pitch")
+    optional_inputs = ("power_setpoint", "pitch_gain_factor")
 
     def reset(self, signals: Signals, dt: float) -> None:
         p, n = self.p, signals["rotor_speed"].shape[0]
@@ -43,31 +51,26 @@ class CompiledBaselineController(BaselineController):
         # state rows: speed biquad z1, z2; wind and pitch low-passes; pitch and torque rate limiters;
         # pitch and torque integrators; the full-load latch (0/1)
         full = np.asarray(pitch >= min_pitch + p.full_load_pitch_band)
-        self._state = np.ascontiguousarray(np.stack([speed.z1, speed.z2, wind.y, pitch_f.y, np.array(pitch, float),
-                                                     torque0, np.array(pitch, float), torque0.copy(),
-                                                     full.astype(float)]))
-        self._par = np.array([speed.b0, speed.b1, speed.b2, speed.a1, speed.a2, wind.alpha, pitch_f.alpha, dt,
-                              float(np.asarray(p.max_pitch_rate, float) * dt),
-                              float(np.asarray(p.max_torque_rate, float) * dt), p.min_speed, p.torque_ki,
-                              p.torque_kp, p.pitch_ki, p.pitch_kp, p.gain_kk1, p.gain_kk2, p.max_pitch])
-        self._consts = _kernel_constants(p, self.efficiency)
-        self._mp = (np.asarray(p.min_pitch_wind, float), np.asarray(p.min_pitch, float))
-        self._work = np.empty((4, n))
-        self._latch = np.empty((2, n), np.bool_)
+        state = np.ascontiguousarray(np.stack([speed.z1, speed.z2, wind.y, pitch_f.y, np.array(pitch, float), torque0,
+                                               np.array(pitch, float), torque0.copy(), full.astype(float)]))
+        par = np.array([speed.b0, speed.b1, speed.b2, speed.a1, speed.a2, wind.alpha, pitch_f.alpha, dt,
+                        float(np.asarray(p.max_pitch_rate, float) * dt),
+                        float(np.asarray(p.max_torque_rate, float) * dt), p.min_speed, p.torque_ki,
+                        p.torque_kp, p.pitch_ki, p.pitch_kp, p.gain_kk1, p.gain_kk2, p.max_pitch,
+                        float(self.strategy != "torque")])
+        self.kernel_args = (state, par, _kernel_constants(p, self.efficiency), np.asarray(p.min_pitch_wind, float),
+                            np.asarray(p.min_pitch, float), np.empty((5, n)), np.empty((2, n), np.bool_))
+        self.kernel_out = np.empty((4, n))
+        self._ones = np.ones(n)
         self._write(signals, pitch, torque0, omega, min_pitch)
 
     def step(self, signals: Signals) -> None:
-        n = signals["rotor_speed"].shape[0]
         f = np.ascontiguousarray
-        p_sp = f(signals["power_setpoint"], dtype=np.float64) if "power_setpoint" in signals else np.ones(n)
-        gain = f(signals["pitch_gain_factor"], dtype=np.float64) if "pitch_gain_factor" in signals else np.ones(n)
-        rated = (np.full(n, self.p.rated_speed) if self.strategy == "torque"
-                 else f(np.broadcast_to(derated_speed(self.p, p_sp), (n,)), dtype=np.float64))
-        out = np.empty((4, n))
-        _baseline_kernel(f(signals["rotor_speed"], dtype=np.float64), f(signals["hub_wind_speed"], dtype=np.float64),
-                         f(signals["pitch"], dtype=np.float64), p_sp, gain, rated, self._state, self._par,
-                         self._consts, *self._mp, self._work, self._latch, out)
-        self._write(signals, out[0], out[1], out[2], out[3])
+        inputs = [f(signals[k], dtype=np.float64) for k in self.kernel_inputs]
+        inputs += [f(signals[k], dtype=np.float64) if k in signals else self._ones for k in self.optional_inputs]
+        out = self.kernel_out
+        _baseline_kernel(*inputs, *self.kernel_args, out)
+        self._write(signals, out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy())
 
 
 @numba.njit(cache=True, nogil=True)
@@ -95,13 +98,15 @@ def _clip(x, lo, hi):
 
 
 @numba.njit(cache=True, nogil=True)
-def _baseline_kernel(omega_raw, hub_wind, pitch, p_sp, gain, rated, st, par, consts, mp_wind, mp, work, latch, out):
+def _baseline_kernel(omega_raw, hub_wind, pitch, p_sp, gain, st, par, consts, mp_wind, mp, work, latch, out):
     b0, b1, b2, a1, a2, alpha_w, alpha_p, dt = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
     dp_max, dq_max, w_min, tki, tkp, pki, pkp, kk1, kk2, max_pitch = (par[8], par[9], par[10], par[11], par[12],
                                                                       par[13], par[14], par[15], par[16], par[17])
+    speed_law, rated_speed = par[18] != 0.0, consts[3]
     n = omega_raw.size
-    omega, min_pitch, lower, upper = work[0], work[1], work[2], work[3]
+    omega, min_pitch, lower, upper, rated = work[0], work[1], work[2], work[3], work[4]
     for c in range(n):
+        rated[c] = speed_reference(p_sp[c], rated_speed, w_min) if speed_law else rated_speed
         x = omega_raw[c]
         y = b0 * x + st[0, c]
         st[0, c] = b1 * x - a1 * y + st[1, c]

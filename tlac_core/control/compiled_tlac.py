@@ -26,7 +26,11 @@ assert set(_OUT) == set(SUPERVISOR_CHANNELS)
 
 class CompiledTlacSupervisor(TlacSupervisor):
     """Engine stage, drop-in for TlacSupervisor (same inputs, outputs and numbers; per-case
-    parameters as there)."""
+    parameters as there). The kernel interface as
+    :class:`~tlac_core.estimation.compiled.CompiledWindEstimator`'s."""
+
+    kernel_inputs = ("est_u_eff", "est_delta_v", "est_delta_h")
+    kernel_outputs = _OUT
 
     def reset(self, signals: Signals, dt: float) -> None:
         super().reset(signals, dt)  # the per-case parameters, filter coefficients and states, initial outputs
@@ -54,14 +58,14 @@ class CompiledTlacSupervisor(TlacSupervisor):
         self._par = np.ascontiguousarray(np.stack([
             cp.ub_factor, cp.ub_mean, cp.ub_std, cp.p_lim, cp.u_lb, cp.u_ub, cp.long_hysteresis, cp.long_pitch_gain,
             max_step, cp.factor_mode, cp.uses_mean, cp.uses_std, cp.long_buffer]).astype(float))  # (13, n)
+        self.kernel_args = (self._coef, self._z, self._win[0], self._win[1], self._moments, self._counters,
+                            self._rate_y, self._long_on, self._tables, self._table_size, self._table_index, self._par)
+        self.kernel_out = np.empty((len(_OUT), n))
 
     def step(self, signals: Signals) -> None:
-        f = np.ascontiguousarray
-        out = np.empty((len(_OUT), self._rate_y.size))
-        _supervisor_kernel(f(signals["est_u_eff"], dtype=np.float64), f(signals["est_delta_v"], dtype=np.float64),
-                           f(signals["est_delta_h"], dtype=np.float64), self._coef, self._z, self._win[0],
-                           self._win[1], self._moments, self._counters, self._rate_y, self._long_on, self._tables,
-                           self._table_size, self._table_index, self._par, out)
+        _supervisor_kernel(*(np.ascontiguousarray(signals[k], dtype=np.float64) for k in self.kernel_inputs),
+                           *self.kernel_args, self.kernel_out)
+        out = self.kernel_out.copy()  # the engine keeps references to written arrays
         for i, name in enumerate(_OUT):
             signals[name] = out[i]
 

@@ -28,9 +28,16 @@ _OUT = tuple(ESTIMATE_CHANNELS)
 
 
 class CompiledWindEstimator:
-    """Engine stage, drop-in for WindEstimator (same inputs, outputs and numbers)."""
+    """Engine stage, drop-in for WindEstimator (same inputs, outputs and numbers).
+
+    After :meth:`reset`, ``kernel_args`` are the kernel's states and constants: a step is
+    ``_estimator_kernel(*inputs, *kernel_args, kernel_out)`` with the signals ``kernel_inputs``,
+    writing ``kernel_outputs`` (the compiled time loop calls it so, tlac_core/simulation/compiled_loop.py)."""
 
     outputs = ESTIMATE_CHANNELS
+    kernel_inputs = ("blade_root_moop_1", "blade_root_moop_2", "blade_root_moop_3", "pitch", "rotor_speed",
+                     "azimuth", "generator_torque")
+    kernel_outputs = _OUT
 
     def __init__(self, tables: EstimatorTables, config: EstimatorConfig):
         self.tables, self.config = tables, config
@@ -63,18 +70,14 @@ class CompiledWindEstimator:
         self._par = np.array([wind.alpha, speed.b0, speed.b1, speed.b2, speed.a1, speed.a2, dt, t.tip_radius,
                               t.hub_radius, t.rho, t.area, float(t.n_blades), t.inertia, t.gearbox_ratio,
                               t.tip_radius**3])
-        self._out = np.empty((len(_OUT), n))
+        self.kernel_args = (self._state, self._par, *self._tabs, *self._cal, self._flags)
+        self.kernel_out = np.empty((len(_OUT), n))
         self.step(signals)
 
     def step(self, signals: Signals) -> None:
-        f = np.ascontiguousarray
-        _estimator_kernel(f(signals["blade_root_moop_1"], dtype=np.float64),
-                          f(signals["blade_root_moop_2"], dtype=np.float64),
-                          f(signals["blade_root_moop_3"], dtype=np.float64),
-                          f(signals["pitch"], dtype=np.float64), f(signals["rotor_speed"], dtype=np.float64),
-                          f(signals["azimuth"], dtype=np.float64), f(signals["generator_torque"], dtype=np.float64),
-                          self._state, self._par, *self._tabs, *self._cal, self._flags, self._out)
-        out = self._out.copy()  # the engine keeps references to written arrays
+        _estimator_kernel(*(np.ascontiguousarray(signals[k], dtype=np.float64) for k in self.kernel_inputs),
+                          *self.kernel_args, self.kernel_out)
+        out = self.kernel_out.copy()  # the engine keeps references to written arrays
         for i, name in enumerate(_OUT):
             signals[name] = out[i]
 

@@ -12,10 +12,12 @@ All cases of a set advance together (a leading case axis everywhere). Per step o
    sample of stage 4 serves the next step's start: their blade positions differ by
    O(dt^2 dOmega/dt), millimetres at the tip, while each sample costs a fifth of a step.
 
-Recording: every channel and every stage output is filtered and decimated to ``output_dt`` with a
-triangular (linear-interpolation) kernel of half-width ``output_dt`` centred on each output time:
-zero phase, a null at the output rate, -0.3 dB at 1 Hz for 10 Hz output. The field's actual rotor
-average (U_eff, delta_v, delta_h) is recorded at the output times as well.
+Recording: every channel and every stage output is filtered and decimated to ``output_dt``
+(tlac_core/simulation/recorder.py). The field's actual rotor average (U_eff, delta_v, delta_h) is
+recorded at the output times as well.
+
+With the compiled stages of the setups' compositions, the whole loop runs compiled, in chunks of
+steps (tlac_core/simulation/compiled_loop.py); otherwise each step runs from here.
 """
 
 from __future__ import annotations
@@ -28,61 +30,20 @@ import numpy as np
 
 from tlac_core.config import SimulationConfig
 from tlac_core.control.stage import Signals, Stage
+from tlac_core.simulation.recorder import Recorder
 from tlac_core.simulation.result import ACTUAL_WIND_CHANNELS, SimulationResult
 from tlac_core.turbine.model import TurbineModel
-from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS, WRAPPED_CHANNELS, Channel
+from tlac_core.turbine.sensors import BLADE_CHANNELS, CHANNELS, Channel
 from tlac_core.wind.field import WindField
 from tlac_core.wind.rotor_average import rotor_average
 
-__all__ = ["simulate", "Recorder", "Progress"]
+__all__ = ["simulate", "Progress", "PROGRESS_STEPS"]
 
 #: progress callback: (steps done, steps in all) -> None; raising stops the run
 Progress = Callable[[int, int], None]
 
-
-class Recorder:
-    """Triangular-kernel decimation of per-step samples onto an output grid (see module doc).
-
-    The first and last output times have only half a kernel; there the sample taken exactly at
-    the output time is stored instead of a one-sided (shifted) average.
-    """
-
-    def __init__(self, names: Sequence[str], n_cases: int, n_out: int, decimation: int):
-        self.names = list(names)
-        self.d = int(decimation)
-        self.acc = np.zeros((n_out, len(self.names), n_cases))
-        self.weight = np.zeros(n_out)
-        self.edges: dict[int, np.ndarray] = {}
-
-    def add(self, step: int, values: np.ndarray) -> None:
-        """Add the samples ``values`` (n_names, n_cases) taken at integration step ``step``."""
-        k, j = divmod(step, self.d)
-        n_out = self.acc.shape[0]
-        if j == 0 and k in (0, n_out - 1):
-            self.edges[k] = np.array(values, dtype=float)
-        w_next = j / self.d
-        if k < n_out:
-            self.acc[k] += (1.0 - w_next) * values
-            self.weight[k] += 1.0 - w_next
-        if w_next > 0 and k + 1 < n_out:
-            self.acc[k + 1] += w_next * values
-            self.weight[k + 1] += w_next
-
-    def result(self) -> dict[str, np.ndarray]:
-        """Decimated channels (n_cases, n_out) as float32; angles wrapped to [0, 2 pi) after the
-        averaging (averaging wrapped angles across the wrap would be wrong). Call once: the
-        accumulators are divided in place."""
-        # in place and one float32 copy per channel: a 90 MB temporary cost 0.5 s of page faults
-        out = self.acc
-        out /= np.maximum(self.weight, 1e-12)[:, None, None]
-        if self.d > 1:
-            for k, values in self.edges.items():
-                out[k] = values
-        for name in WRAPPED_CHANNELS:
-            if name in self.names:
-                i = self.names.index(name)
-                out[:, i, :] = np.mod(out[:, i, :], 2.0 * np.pi)
-        return {name: np.ascontiguousarray(out[:, i, :].T, dtype=np.float32) for i, name in enumerate(self.names)}
+#: steps between progress reports (and the compiled loop's chunk)
+PROGRESS_STEPS = 200
 
 
 def _torque_lag(q0: np.ndarray, q_ref: np.ndarray, tau: float, dt: float) -> np.ndarray:
@@ -102,6 +63,7 @@ def simulate(
     torque0: np.ndarray,
     progress: Progress | None = None,
     compiled: bool = False,
+    whole_loop: bool = True,
 ) -> SimulationResult:
     """Run ``duration`` [s] for all cases of ``field`` from states ``x0`` (n, n_states) and
     generator torque ``torque0`` [N m, low-speed shaft] (n,). ``stages`` run in order each step;
@@ -109,7 +71,9 @@ def simulate(
 
     ``compiled``: the plant's part of each step (RK4, wind samples, measurement) as one compiled
     call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
-    reference, kept for cross-checks and for instrumented profiling)."""
+    reference, kept for cross-checks and for instrumented profiling). With ``compiled`` and
+    ``whole_loop``, stages that :meth:`CompiledLoop.supports` run with the plant in one compiled
+    loop (bit-identical to the step-by-step path)."""
     started = time.perf_counter()
     L, dt = model.layout, sim.dt
     n = x0.shape[0]
@@ -120,7 +84,7 @@ def simulate(
     tau = model.turbine.generator.time_constant
     x = np.array(x0, dtype=float)
     torque = np.array(torque0, dtype=float)
-    plant = _CompiledLoop(model, field, tau, dt) if compiled else _NumpyLoop(model, field, tau, dt)
+    plant = _CompiledPlant(model, field, tau, dt) if compiled else _NumpyPlant(model, field, tau, dt)
 
     pitch_ref = x[:, L.PITCH].copy()
     signals = plant.measure(0.0, x, pitch_ref, torque)
@@ -134,20 +98,23 @@ def simulate(
     recorded = names + [k for k in stage_outputs if k not in names]
     rec = Recorder(recorded, n, n_out, sim.decimation)
 
-    for k in range(n_steps):
-        t = k * dt
-        if k:
-            signals.update(plant.next_signals)
-        for stage in stages:
-            stage.step(signals)
-        pitch_ref = signals["pitch_reference"]
-        torque_ref = signals["generator_torque_reference"]
-        rec.add(k, np.stack([signals[name] for name in recorded]))
-        if not plant.advance(x, torque, pitch_ref, torque_ref, t, (k + 1) * dt, k + 1 < n_steps):
-            bad = np.flatnonzero(~np.all(np.isfinite(x[:, : L.INDUCTION]), axis=1))
-            raise FloatingPointError(f"simulation diverged at t = {t + dt:.2f} s in case(s) {bad.tolist()}")
-        if progress is not None and (k % 200 == 0 or k == n_steps - 1):
-            progress(k + 1, n_steps)
+    if compiled and whole_loop and _compiled_loop_supports(stages):
+        pitch_ref, torque_ref, signals = _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps,
+                                                            dt, progress)
+    else:
+        for k in range(n_steps):
+            t = k * dt
+            if k:
+                signals.update(plant.next_signals)
+            for stage in stages:
+                stage.step(signals)
+            pitch_ref = signals["pitch_reference"]
+            torque_ref = signals["generator_torque_reference"]
+            rec.add(k, np.stack([signals[name] for name in recorded]))
+            if not plant.advance(x, torque, pitch_ref, torque_ref, t, (k + 1) * dt, k + 1 < n_steps):
+                _diverged(x, L, t + dt)
+            if progress is not None and (k % PROGRESS_STEPS == 0 or k == n_steps - 1):
+                progress(k + 1, n_steps)
 
     # the last output sample at t = duration (a fresh wind sample at the final states)
     signals.update(plant.measure(n_steps * dt, x, pitch_ref, torque))
@@ -164,7 +131,39 @@ def simulate(
     return SimulationResult(times, channels, {k: units[k] for k in channels}, time.perf_counter() - started)
 
 
-class _NumpyLoop:
+def _diverged(x: np.ndarray, L, t: float):
+    bad = np.flatnonzero(~np.all(np.isfinite(x[:, : L.INDUCTION]), axis=1))
+    raise FloatingPointError(f"simulation diverged at t = {t:.2f} s in case(s) {bad.tolist()}")
+
+
+def _compiled_loop_supports(stages) -> bool:
+    from tlac_core.simulation.compiled_loop import CompiledLoop  # numba compiles on first use
+
+    return CompiledLoop.supports(list(stages))
+
+
+def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, dt, progress):
+    """The steps of :func:`simulate` as compiled chunks; progress after the same steps as the step
+    loop (the first step, then every PROGRESS_STEPS and the last). Returns the last pitch and
+    torque demands and the signals."""
+    from tlac_core.simulation.compiled_loop import CompiledLoop
+
+    loop = CompiledLoop(plant.plant, model.channel_names, list(stages), signals, rec, dt, plant.lag_half,
+                        plant.lag_end)
+    k = 0
+    while k < n_steps:
+        stop = min(n_steps, k + (1 if k == 0 else PROGRESS_STEPS))
+        bad = loop.run(x, torque, plant.k1, k, stop, n_steps)
+        if bad >= 0:
+            _diverged(x, model.layout, bad * dt + dt)
+        k = stop
+        if progress is not None:
+            progress(k, n_steps)
+    signals = loop.signals()
+    return signals["pitch_reference"], signals["generator_torque_reference"], signals
+
+
+class _NumpyPlant:
     """The plant's part of a step driven from numpy (the reference path).
 
     ``measure`` gives the signals at the step start; ``advance`` integrates over the step (RK4,
@@ -214,8 +213,8 @@ class _NumpyLoop:
         return True
 
 
-class _CompiledLoop:
-    """The same as :class:`_NumpyLoop`, each step one compiled call."""
+class _CompiledPlant:
+    """The same as :class:`_NumpyPlant`, each step one compiled call."""
 
     def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float):
         from tlac_core.simulation.compiled_step import CompiledPlant  # numba compiles on first use

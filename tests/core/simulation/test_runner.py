@@ -103,7 +103,7 @@ def test_stored_cases_are_not_recomputed_and_batching_does_not_change_numbers(tm
 def test_recorder_kernel_is_centred_and_the_edges_are_exact():
     """Triangular decimation by 2 of a ramp returns the ramp at the output times (zero phase),
     the edge outputs are the exact samples, and a constant stays constant."""
-    from tlac_core.simulation.engine import Recorder
+    from tlac_core.simulation.recorder import Recorder
 
     rec = Recorder(["ramp", "one"], 1, 6, 2)
     for step in range(11):  # output times 0..5 at steps 0, 2, ..., 10

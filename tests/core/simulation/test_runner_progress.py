@@ -27,10 +27,10 @@ def test_a_batch_on_an_executor_reports_its_steps_while_it_runs(tmp_path, monkey
     """One batch of two steady cases on a one-thread executor: the parent sees fractions of the
     batch before it ends (1/3 < reported < 1 of the batch, nondecreasing), then every case."""
     monkeypatch.setattr(runner, "TASK_REPORT_S", 0.0)
-    monkeypatch.setattr(runner, "POLL_S", 0.02)
-    # long enough that the 0.02 s polls see the batch at several fractions (the compiled step runs
-    # a 60 s steady case in a few tenths of a second)
-    cases = [Case(model="steady", wind_speed=u, seed=1, duration=300.0, transient=10.0) for u in (8.0, 12.0)]
+    monkeypatch.setattr(runner, "POLL_S", 0.01)
+    # long enough that the 0.01 s polls see the batch at several fractions (the compiled loop runs
+    # these two steady cases at about 20 000 steps a second, reporting every 200 steps)
+    cases = [Case(model="steady", wind_speed=u, seed=1, duration=1800.0, transient=10.0) for u in (8.0, 12.0)]
     seen = []
     with ThreadPoolExecutor(1) as ex:
         summary = run_cases(cases, default_setup(), Store(tmp_path / "s"), executor=ex, cache_dir=tmp_path / "c",
