@@ -36,7 +36,6 @@ def run(args) -> int:
     from tlac_core.cli._tlac import baseline_setup, load_params
     from tlac_core.simulation.cases import resolve_case_set
     from tlac_core.simulation.runner import run_cases
-    from tlac_core.workflow.tlac import run_tlac
 
     if args.controller not in ("baseline", "tlac"):
         raise ConfigError("--controller", args.controller, "baseline or tlac")
@@ -53,6 +52,8 @@ def run(args) -> int:
         if params is None:
             summary = run_cases(cases, base, store, executor=ex, progress=update)
         else:
+            from tlac_core.workflow.tlac import run_tlac  # its analysis imports (pandas) only when used
+
             run = run_tlac(store, params, cases, base, executor=ex, progress=update, thresholds=args.thresholds)
             summary = run.tlac_summary
             if run.baseline_summary.computed and not args.json:

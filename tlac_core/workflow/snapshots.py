@@ -8,7 +8,8 @@ It is derived data under ``<store root>/snapshots/``, named by a digest of the k
 content is fixed by its key, so the same keys give the same data). A snapshot is used only when
 every one of its keys is still in the store and its checksum holds; anything else (missing,
 corrupt, another format) reads as a miss and the caller loads entry by entry and writes a fresh
-one. Nothing is unpickled (``allow_pickle=False``).
+one. Nothing is unpickled (``allow_pickle=False``). A loaded snapshot's channels are read-only
+views of the memory-mapped file.
 """
 
 from __future__ import annotations
@@ -59,7 +60,9 @@ def load_snapshot(root: str | os.PathLike, keys: Sequence[str], case_rows: Seque
         head = json.loads(raw)
         if head.get("format") != FORMAT or head.get("keys") != list(keys):
             raise ValueError("another format or other keys")
-        stack = np.load(base.with_suffix(".npy"), allow_pickle=False)
+        # mapped, not read: the page cache serves it, shared and read-only (reading 70 MB into fresh
+        # memory took 0.9 s of page faults on a 2-core VM, mapping it and checking its sum 0.06 s)
+        stack = np.load(base.with_suffix(".npy"), allow_pickle=False, mmap_mode="r")
         names = head["channels"]
         time = np.asarray(head["time"], dtype=float)
         if stack.shape != (len(names), len(keys), time.size) or _sha256(stack) != head["sha256"]:
