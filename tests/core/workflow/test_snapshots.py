@@ -56,6 +56,26 @@ def test_a_set_read_again_comes_from_its_snapshot_with_the_same_numbers(tmp_path
     assert np.array_equal(second.time, first.time)
 
 
+def test_a_snapshot_is_mapped_read_only_and_survives_its_replacement(tmp_path):
+    """The channels are read-only views of the mapped file (no copy into fresh memory), and a set
+    loaded before its snapshot is rewritten keeps its numbers (the rename leaves the mapped file)."""
+    store = _store(tmp_path)
+    load_runs(store, SETUP, CASES)
+    second = load_runs(store, SETUP, CASES)
+    expected = _by_entry(store)
+    for name in UNITS:
+        a = second[name]
+        assert isinstance(a.base, np.memmap) or isinstance(getattr(a.base, "base", None), np.memmap), name
+        assert not a.flags.writeable
+        with pytest.raises(ValueError, match="read-only"):
+            a[0, 0] = 0.0
+    path = snapshot_path(store.root, _keys(store)).with_suffix(".npy")
+    path.unlink()
+    load_runs(store, SETUP, CASES)  # writes a fresh snapshot under the same name
+    for name in UNITS:
+        assert np.array_equal(second[name], expected[name])
+
+
 def test_the_first_load_equals_the_entries(tmp_path):
     store = _store(tmp_path)
     data = load_runs(store, SETUP, CASES)
