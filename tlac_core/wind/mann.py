@@ -29,8 +29,6 @@ from functools import lru_cache
 
 import numba
 import numpy as np
-import scipy.fft
-from scipy.special import hyp2f1
 
 from tlac_core.config import BoxConfig
 from tlac_core.schema import ConfigError
@@ -64,6 +62,8 @@ def von_karman_energy(k, length_scale: float):
 
 def _lifetime_exact(kl):
     """beta/Gamma = (kL)^(-2/3) / sqrt(2F1(1/3, 17/6; 4/3; -(kL)^-2)) (Mann 1994 eq. 3.13)."""
+    from scipy.special import hyp2f1  # scipy's special and fft on use: the dashboard's start needs neither
+
     kl = np.asarray(kl, dtype=float)
     return kl ** (-2.0 / 3.0) / np.sqrt(hyp2f1(1.0 / 3.0, 17.0 / 6.0, 4.0 / 3.0, -(kl**-2)))
 
@@ -307,6 +307,8 @@ class MannTensor:
         SeedSequence, or a Generator (four entropy words are drawn from it). The noise of each
         chunk of k1 planes comes from its own spawned stream, so the numbers depend only on the
         seed and the geometry, not on the threads."""
+        import scipy.fft
+
         children = _seed_sequence(seed).spawn((self._amp.shape[0] + _K1_CHUNK - 1) // _K1_CHUNK)
         box = self.box
         n2, n3 = box.ny_domain, box.nz_domain
