@@ -2,14 +2,13 @@
 /usr/bin/chromium; skipped with a reason only when it is missing): every view renders without
 console errors; q moves the thresholds and the replay; an invalid p_lim is refused next to the
 control and starts nothing; CSV and PNG downloads; Run with progress to the TLAC curve on the
-exceedance view; Cancel; a killed worker shows as failed; two browser contexts keep their own
-parameters and results."""
+exceedance view; two browser contexts keep their own parameters and results. (Cancel and a
+killed worker need a job that runs for a while: tests/app/test_browser_state.py, on the long app.)"""
 
 from __future__ import annotations
 
 import json
 import os
-import signal
 import time
 from pathlib import Path
 
@@ -221,46 +220,6 @@ def test_run_shows_progress_and_ends_with_the_tlac_curve_on_exceedance(page: Pag
     expect(page.locator(f"#{ids.Ids.RUN_MESSAGE}")).to_have_text("")  # "Started: …" is gone
     page.click("#tab-energy")
     _wait_figure(page, "energy")
-
-
-def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, live_app, errors):
-    _open(page, live_app.url)
-    _set(page, "p_lim", 0.6)
-    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
-    _start_run(page)
-    page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
-    page.click(f"#{ids.Ids.CANCEL}")
-    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=15_000)
-    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text("Cancelled", timeout=10_000)
-    time.sleep(2.5)  # longer than the watch's grace for a dead worker: it stays a cancel
-    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).not_to_contain_text("failed")
-    states = [r["state"] for r in _records(live_app.cache) if r["payload"].get("values", {}).get("p_lim") == 0.6]
-    assert states == ["cancelled"]
-    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
-    thumb = page.locator(f"{_param('quantile')} [role=slider]")
-    thumb.focus()
-    thumb.press("Home")
-    page.wait_for_function(
-        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
-        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
-
-
-def test_a_killed_worker_shows_as_failed(page: Page, live_app, errors):
-    _open(page, live_app.url)
-    _set(page, "p_lim", 0.55)
-    expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
-    _start_run(page)
-    deadline = time.time() + 30
-    while True:
-        running = [r for r in _records(live_app.cache) if r["state"] == "running" and r.get("pid")]
-        if running:
-            break
-        assert time.time() < deadline, "the job never started"
-        time.sleep(0.1)
-    os.kill(running[0]["pid"], signal.SIGKILL)  # what the OOM killer would do
-    expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text(
-        "Job failed: the worker process ended without a result", timeout=15_000)
-    expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
 
 
 def test_a_second_browser_context_gets_its_own_results(page: Page, live_app, errors, browser):

@@ -1,10 +1,13 @@
 """Browser tests of the state that survives: the panel in the URL (a reload and a shared link
 restore it; a bad value from the link is refused by name and replaced by its default), a page
 reloaded mid-run reattaches to its job and can cancel it, a second tab's Run is refused with a
-message that clears when the first job ends, and the run bar's progress moves at least every 2 s."""
+message that clears when the first job ends, and the run bar's progress moves at least every 2 s;
+Cancel stops a run and the app stays usable; a killed worker shows as failed."""
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 from types import SimpleNamespace
 
@@ -12,7 +15,7 @@ import pytest
 from playwright.sync_api import Page, expect
 
 from app import ids
-from tests.app.test_browser import _open, _param, _records, _set, _start_run, _wait_done, errors  # noqa: F401
+from tests.app.test_browser import _data, _open, _param, _records, _set, _start_run, _wait_done, errors  # noqa: F401
 
 pytestmark = pytest.mark.browser
 
@@ -136,3 +139,45 @@ def test_the_run_bar_progress_moves_at_least_every_2_s(page: Page, long_app, err
     assert len(seen) >= 4 and max(gaps) <= 2.0, f"progress changes at {seen}"
     assert any("ETA" in t and "s simulated" in t for t in labels), labels
     _wait_done(page)
+
+
+def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, long_app, errors):  # noqa: F811
+    live_app = long_app  # (a job of the small set ended before the Cancel click landed)
+    _open(page, live_app.url)
+    _set(page, "p_lim", 0.6)
+    expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    _start_run(page)
+    page.wait_for_function("() => Number(document.getElementById('progress').value) > 0", timeout=60_000)
+    page.click(f"#{Ids.CANCEL}")
+    expect(page.locator(f"#{Ids.RUN}")).to_be_enabled(timeout=15_000)
+    expect(page.locator(f"#{Ids.JOB_WATCH}")).to_contain_text("Cancelled", timeout=10_000)
+    time.sleep(2.5)  # longer than the watch's grace for a dead worker: it stays a cancel
+    expect(page.locator(f"#{Ids.JOB_WATCH}")).not_to_contain_text("failed")
+    states = [r["state"] for r in _records(live_app.cache) if r["payload"].get("values", {}).get("p_lim") == 0.6]
+    assert states == ["cancelled"]
+    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
+    thumb = page.locator(f"{_param('quantile')} [role=slider]")
+    thumb.focus()
+    thumb.press("Home")
+    page.wait_for_function(
+        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
+        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+
+
+def test_a_killed_worker_shows_as_failed(page: Page, long_app, errors):  # noqa: F811
+    live_app = long_app
+    _open(page, live_app.url)
+    _set(page, "p_lim", 0.55)
+    expect(page.locator(f"#{Ids.CLOSED_LOOP_STATUS}")).to_contain_text("not run")
+    _start_run(page)
+    deadline = time.time() + 30
+    while True:
+        running = [r for r in _records(live_app.cache) if r["state"] == "running" and r.get("pid")]
+        if running:
+            break
+        assert time.time() < deadline, "the job never started"
+        time.sleep(0.1)
+    os.kill(running[0]["pid"], signal.SIGKILL)  # what the OOM killer would do
+    expect(page.locator(f"#{Ids.JOB_WATCH}")).to_contain_text(
+        "Job failed: the worker process ended without a result", timeout=15_000)
+    expect(page.locator(f"#{Ids.RUN}")).to_be_enabled(timeout=10_000)
