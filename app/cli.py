@@ -55,7 +55,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--job-timeout", type=_positive_int, default=None,
                    help="wall-clock limit of one job in seconds (default 3600)")
     p.add_argument("--job-workers", type=_positive_int, default=None,
-                   help="worker processes of one closed-loop job (default 1: the job's own process)")
+                   help="worker processes of one closed-loop job (default: the machine's cores, at most 64; "
+                        "1: in the job's own process)")
     p.add_argument("--debug", action="store_true",
                    help="Dash dev tools and the Flask debugger (loopback hosts only)")
     p.set_defaults(func=run)

@@ -14,9 +14,9 @@ Environment (all optional):
                           threshold set of the case set, seeds 101 up, as ``tlac report tlac``)
 ``TLAC_APP_MAX_JOBS``      closed-loop jobs running at once in this app (default 1)
 ``TLAC_APP_JOB_TIMEOUT``   wall-clock limit of one job [s] (default 3600)
-``TLAC_APP_JOB_WORKERS``   worker processes of one closed-loop job (default 2, at most the CPU
-                           count: a process pool, progress per batch of 6 cases; 1: in the
-                           job's own process, progress per time step)
+``TLAC_APP_JOB_WORKERS``   worker processes of one closed-loop job (default: the machine's cores,
+                           at most 64: a process pool whose tasks report their time steps; 1: in
+                           the job's own process)
 ``TLAC_APP_CELERY_BROKER`` a Redis URL: run jobs on Celery workers instead of forked processes
 ``TLAC_APP_CELERY_BACKEND`` result backend URL (default: the broker URL)
 ``TLAC_APP_WARM_UP``       0: compute nothing ahead at start (default 1: the first view's
