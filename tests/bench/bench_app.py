@@ -229,6 +229,7 @@ def main() -> dict:
                   f"{max(ms):.0f} ms in the page (key event to the new figure; seen from the test driver: median "
                   f"{statistics.median(driven):.0f} ms, max {max(driven):.0f} ms); target < 300 ms", flush=True)
         finally:
+            page.close()  # left open, it keeps polling the stopped server and takes CPU from the job below
             stop_process_tree(proc)
         q_ms, tbs_ms = _server_preview_ms(app_store, "reference")
         out["preview_server_ms"] = {"median": statistics.median(q_ms), "max": max(q_ms)}
