@@ -112,6 +112,17 @@ def _wait_done(page: Page, timeout: float = 90_000) -> None:
     expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
 
 
+def _q_key_moves_the_replay(page: Page, key: str) -> None:
+    """The app is still usable: the q slider's ``key`` changes the replay figure's numbers."""
+    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
+    thumb = page.locator(f"{_param('quantile')} [role=slider]")
+    thumb.focus()
+    thumb.press(key)
+    page.wait_for_function(
+        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
+        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+
+
 def test_every_view_renders_without_console_errors(page: Page, live_app, errors):
     t0 = time.time()
     _open(page, live_app.url)
@@ -298,13 +309,7 @@ def test_a_failing_job_shows_its_error_and_the_app_stays_usable(page: Page, env,
         "Job failed: stopped: the wall-clock limit of 1 s was reached", timeout=60_000)
     expect(page.locator(f"#{ids.Ids.RUN}")).to_be_enabled(timeout=10_000)
     expect(page.locator(f"#{ids.Ids.JOB_WATCH}")).to_contain_text("Job timeout")
-    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
-    thumb = page.locator(f"{_param('quantile')} [role=slider]")
-    thumb.focus()
-    thumb.press("End")
-    page.wait_for_function(
-        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
-        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+    _q_key_moves_the_replay(page, "End")
 
 
 def test_an_imported_set_shows_read_only_and_labelled(page: Page, env, fresh_store, tmp_path, start_server, errors):

@@ -15,7 +15,16 @@ import pytest
 from playwright.sync_api import Page, expect
 
 from app import ids
-from tests.app.test_browser import _data, _open, _param, _records, _set, _start_run, _wait_done, errors  # noqa: F401
+from tests.app.test_browser import (  # noqa: F401
+    _open,
+    _param,
+    _q_key_moves_the_replay,
+    _records,
+    _set,
+    _start_run,
+    _wait_done,
+    errors,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -155,13 +164,7 @@ def test_cancel_stops_a_run_and_the_app_stays_usable(page: Page, long_app, error
     expect(page.locator(f"#{Ids.JOB_WATCH}")).not_to_contain_text("failed")
     states = [r["state"] for r in _records(live_app.cache) if r["payload"].get("values", {}).get("p_lim") == 0.6]
     assert states == ["cancelled"]
-    before = _data(page, "replay-summary", "Array.from(g.data[0].y)")
-    thumb = page.locator(f"{_param('quantile')} [role=slider]")
-    thumb.focus()
-    thumb.press("Home")
-    page.wait_for_function(
-        "(old) => { const g = document.querySelector('#fig-replay-summary .js-plotly-plot'); "
-        "return JSON.stringify(Array.from(g.data[0].y)) !== JSON.stringify(old); }", arg=before)
+    _q_key_moves_the_replay(page, "Home")
 
 
 def test_a_killed_worker_shows_as_failed(page: Page, long_app, errors):  # noqa: F811
