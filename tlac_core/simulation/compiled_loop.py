@@ -45,12 +45,11 @@ def _scatter(out, rows, sig):
 def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, base, rec, chan, hub):
     """Steps ``k_start`` to ``k_stop`` - 1 of ``n_steps`` (see the module doc and the engine's
     loop: the same calls in the same order); returns the first step whose states are not finite,
-    or -1."""
-    lag_half, lag_end, limits, fa, buf, hub_row, time_row = plant
+    or -1. ``chan`` and ``hub`` are the measurement's rows of ``sig``."""
+    lag_half, lag_end, limits, fa, buf, time_row = plant
     e_in, e_rows, e_args, e_out = est
     b_in, b_rows, b_args, b_out, ones = base
     r_rows, acc, weight, edges, has_edge, d = rec
-    nc = chan.shape[0]
     for k in range(k_start, k_stop):
         _estimator_kernel(sig[e_in[0]], sig[e_in[1]], sig[e_in[2]], sig[e_in[3]], sig[e_in[4]], sig[e_in[5]],
                           sig[e_in[6]], *e_args, e_out)
@@ -66,15 +65,12 @@ def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, ba
         record(k, sig, r_rows, acc, weight, edges, has_edge, d)
         t_next = (k + 1) * dt
         measure_next = k + 1 < n_steps
+        # the next step's measurement straight into its rows (``chan``, ``hub``: views of ``sig``)
         if not _advance(x, torque, b_out[0], b_out[1], k1, k * dt, dt, t_next, lag_half, lag_end, limits, fa, buf,
                         measure_next, chan, hub):
             return k
-        if measure_next:  # the next step's signals, as the engine's dictionary update
-            for i in range(nc):
-                for c in range(x.shape[0]):
-                    sig[i, c] = chan[i, c]
+        if measure_next:
             for c in range(x.shape[0]):
-                sig[hub_row, c] = hub[c]
                 sig[time_row, c] = t_next
     return -1
 
@@ -112,10 +108,10 @@ class CompiledLoop:
                      rows(base.kernel_outputs), base.kernel_args, base.kernel_out, np.ones(n))
         self.rec = (rows(recorder.names), recorder.acc, recorder.weight, recorder.edges, recorder.has_edge,
                     recorder.d)
-        self.plant = (float(lag_half), float(lag_end), plant.limits, plant.fixed, plant.buf,
-                      self.rows["hub_wind_speed"], self.rows["time"])
+        self.plant = (float(lag_half), float(lag_end), plant.limits, plant.fixed, plant.buf, self.rows["time"])
         self.dt = float(dt)
-        self.chan, self.hub = np.empty((len(channel_names), n)), np.empty(n)
+        # the plant step writes the next measurement into these views (the matrix's first rows)
+        self.chan, self.hub = self.sig[: len(channel_names)], self.sig[self.rows["hub_wind_speed"]]
 
     def _rows(self, names) -> np.ndarray:
         return np.array([self.rows[k] for k in names], np.int64)

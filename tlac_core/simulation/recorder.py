@@ -64,11 +64,8 @@ class Recorder:
 
     def add(self, step: int, values: np.ndarray) -> None:
         """Add the samples ``values`` (n_names, n_cases) taken at integration step ``step``."""
-        self.add_rows(step, np.ascontiguousarray(values, dtype=np.float64), self._rows)
-
-    def add_rows(self, step: int, values: np.ndarray, rows: np.ndarray) -> None:
-        """Add rows ``rows`` (int64, one per recorded name) of ``values`` (float64, C order)."""
-        record(step, values, rows, self.acc, self.weight, self.edges, self.has_edge, self.d)
+        record(step, np.ascontiguousarray(values, dtype=np.float64), self._rows, self.acc, self.weight, self.edges,
+               self.has_edge, self.d)
 
     def result(self) -> dict[str, np.ndarray]:
         """Decimated channels (n_cases, n_out) as float32; angles wrapped to [0, 2 pi) after the
