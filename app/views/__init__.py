@@ -67,16 +67,22 @@ def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
             guarded(thunk)
 
 
+#: the warm-up's steps in the order the page shows them: (stage, its figures built too, the pause
+#: of REST_DELAY_S after it)
+WARM_UP_STEPS = (("preview", True, False), ("estimation", True, True), ("separation", False, False),
+                 ("exceedance", False, False))
+
+
 def _warm_up(svc, busy: Callable[[], bool]) -> None:
     try:
-        for stage in ("preview", "estimation", "separation", "exceedance"):  # in the order the page shows them
+        for stage, figures, pause in WARM_UP_STEPS:
             while busy():  # a job's workers use every core: computing beside them made a Run 2x slower
                 time.sleep(BUSY_POLL_S)
             svc.warm_up(stage)
-            if stage in ("preview", "estimation"):
+            if figures:
                 prebuild_first_view(svc, (stage,))
-                if stage == "estimation":
-                    time.sleep(REST_DELAY_S)
+            if pause:
+                time.sleep(REST_DELAY_S)
     except Exception:  # the page shows the same error when it asks for the data
         log.exception("warm-up failed")
 
