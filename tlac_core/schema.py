@@ -353,7 +353,8 @@ def dump_toml(obj: Params, *, section: str | None = None) -> str:
     return tomli_w.dumps({section: data} if section else data)
 
 
-def canonical_json(obj: Params | Mapping | list) -> str:
-    """Canonical JSON (SI values, sorted keys, shortest float repr) for content hashes."""
+def canonical_json(obj: Any) -> str:
+    """Canonical JSON (SI values, sorted keys, shortest float repr) for content hashes, of Params,
+    a mapping, a list or a JSON scalar."""
     data = to_dict(obj, edge=False) if isinstance(obj, Params) else obj
     return json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)

@@ -49,7 +49,7 @@ from tlac_core.simulation.setup import default_setup
 from tlac_core.store import Store
 from tlac_core.workflow.evaluation import THRESHOLD_MODES, check_disjoint, held_out_cases, seeds_of, setup_covering
 from tlac_core.workflow.reports import tlac_report
-from tlac_core.workflow.runs import ensure_runs, load_runs
+from tlac_core.workflow.runs import ensure_runs, load_runs, run_keys
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
 
 __all__ = ["Services", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView", "BaselineMissing",
@@ -219,9 +219,8 @@ class Services(HistoryMixin, ImportedMixin):
                 f"{', '.join(map(str, self.threshold_seeds()))}; {speeds} m/s); evaluated on seeds {ev}.")
 
     def _keys(self, setup) -> list[str]:
-        """Store keys of the set's cases run with ``setup`` (hashing a setup's description costs
-        milliseconds per case, so they are computed once per setup)."""
-        return self._setup_keys.get(setup.digest, lambda: [self.store.key_for(setup.key_spec(c)) for c in self.cases])
+        """Store keys of the set's cases run with ``setup`` (computed once per setup)."""
+        return self._setup_keys.get(setup.digest, lambda: run_keys(self.store, setup, self.cases))
 
     def _missing(self, setup) -> int:
         """How many of the set's cases run with ``setup`` the store lacks (cheap after the first
@@ -233,8 +232,8 @@ class Services(HistoryMixin, ImportedMixin):
         return self._missing_threshold()
 
     def _missing_threshold(self) -> int:
-        keys = self._setup_keys.get(("thr", self.threshold_setup.digest), lambda: [
-            self.store.key_for(self.threshold_setup.key_spec(c)) for c in self.threshold_cases])
+        keys = self._setup_keys.get(("thr", self.threshold_setup.digest),
+                                    lambda: run_keys(self.store, self.threshold_setup, self.threshold_cases))
         return sum(not self.store.contains(k) for k in keys)
 
     def baseline_status(self) -> tuple[int, int]:

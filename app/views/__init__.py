@@ -58,10 +58,13 @@ def figure_builders():
 
 
 def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
-    """Build the first view's figures (preview strip, estimation tab) for the default state."""
+    """Build the first view's figures (preview strip, estimation tab) for the default state: the
+    default parameters, and the case the page's pickers then default to (the top case by derated
+    time; its table is then memoised for the page's default-case callback too)."""
+    from app.views.case_picker import default_case
     from app.views.common import guarded, make_state, memoised
 
-    state = make_state(None)
+    state = make_state(None, est_case=default_case(svc) if "estimation" in views else None)
     for view in views:
         for thunk in memoised(svc, state, figure_builders()[view](svc, state)).values():
             guarded(thunk)

@@ -22,7 +22,7 @@ from app.services.case_ranking import LOADS, RANKINGS, case_table, rank_cases, r
 from app.services.params import check_params
 from app.views.common import make_state
 
-__all__ = ["layout", "initial_case", "ranking_view", "default_cases", "jump_to", "register", "PICKERS"]
+__all__ = ["layout", "initial_case", "default_case", "ranking_view", "default_cases", "jump_to", "register", "PICKERS"]
 
 #: case-auto store key -> the picker it follows
 PICKERS = {"cl": Ids.CL_CASE, "est": Ids.EST_CASE}
@@ -40,6 +40,16 @@ def initial_case(svc) -> int:
         return 0
     frac = [float(x) for x in preview.replay.derated_fraction]
     return max(range(len(frac)), key=lambda i: (frac[i], -i)) if frac else 0
+
+
+def default_case(svc) -> int:
+    """The case the pickers follow for the default parameters (what :func:`default_cases` sets on
+    the page's first call), 0 before the baseline runs exist."""
+    state = make_state(None)
+    try:
+        return top_case(svc, state.params, state.thresholds)
+    except (BaselineMissing, ConfigError, StoreError):
+        return 0
 
 
 def layout() -> html.Details:

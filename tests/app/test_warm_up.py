@@ -35,3 +35,32 @@ def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
     second.clear()
     thread.join(5)
     assert done == ["preview", "estimation", "separation", "exceedance"]
+
+
+def test_the_warm_up_builds_the_figures_the_first_page_asks_for(env, monkeypatch):
+    """The estimation tab's figures are built for the case the pickers default to (the top case by
+    derated time, not case 0), so the page's first default-case and estimation callbacks find
+    them built."""
+    from app.services import Services
+    from app.services.case_ranking import top_case
+    from app.services.params import check_params, default_values
+    from app.views import case_picker, estimation
+    from app.views.panel import params_store
+
+    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=0)
+    views.prebuild_first_view(svc)
+    params = check_params(default_values()).params
+    top = top_case(svc, params)
+    assert top != 0  # else this test could not tell the cases apart
+    built = []
+    original = estimation.estimation_timeseries
+    monkeypatch.setattr(estimation, "estimation_timeseries", lambda runs, case: built.append(case) or original(
+        runs, case))
+    data = params_store(params)  # what the preview callback writes on the page's first call
+    _, est, _ = case_picker.default_cases(svc, data, {"ready": True}, 0, 0, None)
+    assert est == top
+    out = estimation.update(svc, "estimation", {"ready": True}, data, est)
+    assert built == []  # served from what the warm-up built
+    assert out[0] is not None
+    estimation.update(svc, "estimation", {"ready": True}, data, 0)
+    assert built == [0]  # another case is built on demand (the check above can fail)

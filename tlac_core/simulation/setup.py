@@ -10,6 +10,7 @@ import copy
 import functools
 import hashlib
 from dataclasses import dataclass, field
+from collections.abc import Sequence
 from typing import Any
 
 from tlac_core.config import BoxConfig, Case, SimulationConfig, SiteConfig
@@ -181,6 +182,11 @@ class Setup:
     def key_spec(self, case: Case) -> dict[str, Any]:
         """The store-key specification of ``case`` run with this setup."""
         return {"kind": "run", "case": to_dict(case, edge=False), "setup": self.descriptor()}
+
+    def key_specs(self, cases: Sequence[Case]) -> tuple[dict[str, Any], str, list[dict[str, Any]]]:
+        """The :meth:`key_spec` of each of ``cases`` as (the part they share, the field that
+        differs, its value per case), for a store's ``keys_varying`` (read-only: not copied)."""
+        return {"kind": "run", "setup": self._descriptor}, "case", [to_dict(c, edge=False) for c in cases]
 
 
 def default_setup(**changes) -> Setup:

@@ -27,7 +27,7 @@ quarantined and reads as a miss.
 
 from .entry import Entry
 from .errors import StoreError, StoreFormatError
-from .keys import FORMAT_VERSION, is_key, key_for, validate_key
+from .keys import FORMAT_VERSION, is_key, key_for, keys_varying, validate_key
 from .store import Store
 
 __all__ = [
@@ -38,5 +38,6 @@ __all__ = [
     "StoreFormatError",
     "is_key",
     "key_for",
+    "keys_varying",
     "validate_key",
 ]

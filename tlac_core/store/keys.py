@@ -8,16 +8,17 @@ controller parameters, model version, hashes of input files). Keys are validated
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from tlac_core.schema import ConfigError, Params, canonical_json, to_dict
 
-__all__ = ["FORMAT_VERSION", "key_for", "validate_key", "is_key", "to_jsonable"]
+__all__ = ["FORMAT_VERSION", "key_for", "keys_varying", "validate_key", "is_key", "to_jsonable"]
 
 FORMAT_VERSION = 1
 """Store format version: written to ``<root>/FORMAT`` and mixed into every key."""
@@ -86,3 +87,31 @@ def key_for(spec: Mapping[str, Any], *, format_version: int = FORMAT_VERSION) ->
         raise ConfigError("spec", spec, "a mapping (dict) of the inputs that determine the result")
     doc = {"store_format": int(format_version), "spec": to_jsonable(spec, by_value=True)}
     return hashlib.sha256(canonical_json(doc).encode("utf-8")).hexdigest()
+
+
+def keys_varying(spec: Mapping[str, Any], field: str, values: Sequence[Any], *,
+                 format_version: int = FORMAT_VERSION) -> list[str]:
+    """``[key_for({**spec, field: v}) for v in values]``, with the rest of ``spec`` encoded once.
+
+    The keys of a case set: one setup (a descriptor of some thousand numbers, ~1 ms to encode)
+    and many cases. Canonical JSON is compositional (a mapping is its sorted ``"key":value``
+    pairs, each value encoded on its own), so the shared fields' encodings are spliced around
+    each value's: the same text, hence the same key, as :func:`key_for`.
+    """
+    if not isinstance(spec, Mapping):
+        raise ConfigError("spec", spec, "a mapping (dict) of the inputs that determine the result")
+    if not isinstance(field, str):
+        raise ConfigError("field", field, "a string (a key of the spec)")
+    fixed = to_jsonable({k: v for k, v in spec.items() if k != field}, by_value=True)
+    encoded = {k: canonical_json(v) for k, v in fixed.items()}
+    names = sorted([*encoded, field])
+    pos = names.index(field)
+    head = ",".join(f"{json.dumps(k)}:{encoded[k]}" for k in names[:pos])
+    tail = ",".join(f"{json.dumps(k)}:{encoded[k]}" for k in names[pos + 1:])
+    pre = '{"spec":{' + head + ("," if head else "") + json.dumps(field) + ":"
+    post = ("," + tail if tail else "") + '},"store_format":' + str(int(format_version)) + "}"
+    out = []
+    for i, v in enumerate(values):
+        text = canonical_json(to_jsonable(v, f"{field}[{i}]", by_value=True))
+        out.append(hashlib.sha256((pre + text + post).encode("utf-8")).hexdigest())
+    return out

@@ -8,7 +8,7 @@ import json
 import logging
 import os
 import uuid
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ from tlac_core.schema import ConfigError
 from .entry import META_NAME, PAYLOAD_NAME, Entry, row_of
 from .errors import CorruptEntry, StoreError, StoreFormatError, describe_oserror
 from .fsutil import DIR_MODE, atomic_write, fsync_dir, read_limited, remove_tree, write_file
-from .keys import FORMAT_VERSION, key_for, to_jsonable, validate_key
+from .keys import FORMAT_VERSION, key_for, keys_varying, to_jsonable, validate_key
 from .maintenance import list_quarantined, quarantine_entry, sweep_dir, utcnow
 from .manifest import Manifest, Rows
 from .payload import check_arrays, describe_arrays, encode_npz
@@ -162,6 +162,12 @@ class Store:
     def key_for(spec: Mapping) -> str:
         """The key of ``spec`` in this store format (see :func:`tlac_core.store.key_for`)."""
         return key_for(spec)
+
+    @staticmethod
+    def keys_varying(spec: Mapping, field: str, values: Sequence) -> list[str]:
+        """The keys of ``spec`` with ``field`` set to each of ``values`` (see
+        :func:`tlac_core.store.keys_varying`)."""
+        return keys_varying(spec, field, values)
 
     def path_of(self, key: str) -> Path:
         """Directory of entry ``key`` (validated first; the directory may not exist)."""

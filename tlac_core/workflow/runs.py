@@ -12,7 +12,7 @@ from tlac_core.simulation.runner import DEFAULT_BATCH, RunSummary, run_cases
 from tlac_core.simulation.setup import Setup
 from tlac_core.workflow.snapshots import load_snapshot, save_snapshot
 
-__all__ = ["case_row", "load_runs", "ensure_runs", "missing_cases"]
+__all__ = ["case_row", "run_keys", "load_runs", "ensure_runs", "missing_cases"]
 
 
 def case_row(case: Case) -> dict:
@@ -22,9 +22,17 @@ def case_row(case: Case) -> dict:
             "transient": case.transient, "label": case.label}
 
 
+def run_keys(store, setup: Setup, cases: Sequence[Case]) -> list[str]:
+    """The keys of ``cases`` run with ``setup`` in ``store``: ``store.key_for(setup.key_spec(c))``
+    of each, the setup's part encoded once (when the store has ``keys_varying``)."""
+    if not hasattr(store, "keys_varying"):
+        return [store.key_for(setup.key_spec(c)) for c in cases]
+    return store.keys_varying(*setup.key_specs(cases))
+
+
 def missing_cases(store, setup: Setup, cases: Sequence[Case]) -> list[Case]:
     """The cases of ``cases`` that ``store`` does not hold for ``setup``."""
-    return [c for c in cases if not store.contains(store.key_for(setup.key_spec(c)))]
+    return [c for c, k in zip(cases, run_keys(store, setup, cases), strict=True) if not store.contains(k)]
 
 
 def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
@@ -32,7 +40,7 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
 
     A set read once is kept as a snapshot (:mod:`tlac_core.workflow.snapshots`) and read from
     it the next time, while all its entries are still in the store."""
-    keys = [store.key_for(setup.key_spec(c)) for c in cases]
+    keys = run_keys(store, setup, cases)
     rows = [case_row(c) for c in cases]
     root = getattr(store, "root", None)
     missing = [c for c, k in zip(cases, keys, strict=True) if not store.contains(k)]

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from tlac_core.config import Case
 from tlac_core.schema import ConfigError
-from tlac_core.store import FORMAT_VERSION, is_key, key_for, validate_key
+from tlac_core.store import FORMAT_VERSION, is_key, key_for, keys_varying, validate_key
 
 
 def test_key_is_order_independent():
@@ -41,6 +41,34 @@ def test_any_permutation_gives_the_same_key(d, rnd):
     items = list(d.items())
     rnd.shuffle(items)
     assert key_for(dict(items)) == key_for(d)
+
+
+_JSON = st.recursive(
+    st.one_of(st.integers(), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=5), st.booleans(),
+              st.none()),
+    lambda inner: st.one_of(st.lists(inner, max_size=3), st.dictionaries(st.text(max_size=4), inner, max_size=3)),
+    max_leaves=12)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.dictionaries(st.text(max_size=6), _JSON, max_size=5), st.text(max_size=6), st.lists(_JSON, max_size=4))
+def test_keys_varying_are_the_keys_of_the_full_specs(shared, field, values):
+    # keys_varying splices encodings; key_for encodes each whole spec (the field may sort anywhere,
+    # and a shared entry of the same name is replaced, as {**shared, field: v} does)
+    expected = [key_for({**shared, field: v}) for v in values]
+    assert keys_varying(shared, field, values) == expected
+    assert keys_varying(shared, field, values, format_version=FORMAT_VERSION + 1) == [
+        key_for({**shared, field: v}, format_version=FORMAT_VERSION + 1) for v in values]
+
+
+def test_a_sets_run_keys_are_its_cases_key_specs_keys():
+    from tlac_core.simulation.cases import resolve_case_set
+    from tlac_core.simulation.setup import default_setup
+    from tlac_core.store import Store
+    from tlac_core.workflow.runs import run_keys
+
+    setup, cases = default_setup(), resolve_case_set("reference").cases()[:5]
+    assert run_keys(Store, setup, cases) == [key_for(setup.key_spec(c)) for c in cases]
 
 
 @pytest.mark.parametrize("change", [
