@@ -15,6 +15,17 @@ The signals live in one matrix, a row per name (the plant's measurement channels
 :attr:`TurbineModel.channel_names` order, then the hub wind, the time and the stage outputs); each
 stage reads its input rows and its outputs are copied into their rows, as the engine's dictionary
 does.
+
+Twins. A sweep's batch holds one case under several parameter sets. Until their stages demand a
+different pitch or torque, the plant's inputs are the same bit for bit, and so is its trajectory.
+The loop therefore integrates each group of twins once. Twins are cases with the same wind,
+initial states and torque; each group has a leader, the group's first case. Every case takes its
+leader's states and measurement, and its stages run on them as on its own. A twin whose demand
+differs from its leader's at a step leads itself from that step on: its states are the leader's
+up to there, which is what it would have computed. Nothing else changes, so the channels stay
+bit-identical to the step-by-step path, which integrates every case. In a 16-set sweep, the sets
+share a case's trajectory up to their first derating, and a long buffer's on/off pair shares it
+up to the long mode.
 """
 
 from __future__ import annotations
@@ -42,36 +53,87 @@ def _scatter(out, rows, sig):
 
 
 @_jit
-def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, base, rec, chan, hub):
-    """Steps ``k_start`` to ``k_stop`` - 1 of ``n_steps`` (see the module doc and the engine's
-    loop: the same calls in the same order); returns the first step whose states are not finite,
-    or -1. ``chan`` and ``hub`` are the measurement's rows of ``sig``."""
-    lag_half, lag_end, limits, fa, buf, time_row = plant
+def _control(k, sig, est, sup, base, rec):
+    """The stages and the recorder of step ``k`` (the engine's order)."""
     e_in, e_rows, e_args, e_out = est
     b_in, b_rows, b_args, b_out, ones = base
     r_rows, acc, weight, edges, has_edge, d = rec
+    _estimator_kernel(sig[e_in[0]], sig[e_in[1]], sig[e_in[2]], sig[e_in[3]], sig[e_in[4]], sig[e_in[5]],
+                      sig[e_in[6]], *e_args, e_out)
+    _scatter(e_out, e_rows, sig)
+    if sup is not None:
+        s_in, s_rows, s_args, s_out = sup
+        _supervisor_kernel(sig[s_in[0]], sig[s_in[1]], sig[s_in[2]], *s_args, s_out)
+        _scatter(s_out, s_rows, sig)
+    p_sp = sig[b_in[3]] if b_in[3] >= 0 else ones
+    gain = sig[b_in[4]] if b_in[4] >= 0 else ones
+    _baseline_kernel(sig[b_in[0]], sig[b_in[1]], sig[b_in[2]], p_sp, gain, *b_args, b_out)
+    _scatter(b_out, b_rows, sig)
+    record(k, sig, r_rows, acc, weight, edges, has_edge, d)
+
+
+@_jit
+def _detach(demand, lead):
+    """Twins whose plant demands (pitch, torque: rows of ``demand``) differ from their leader's
+    at this step lead themselves from now on; True when one did."""
+    changed = False
+    for c in range(lead.size):
+        j = lead[c]
+        if j != c and (demand[0, c] != demand[0, j] or demand[1, c] != demand[1, j]):
+            lead[c] = c
+            changed = True
+    return changed
+
+
+@_jit
+def _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
+    """The plant's part of step ``k``: the RK4 step and the next measurement into ``chan`` and
+    ``hub`` (views of ``sig``). With ``twin``, only the leaders are integrated, in compact arrays,
+    and every case takes its leader's states and measurement. False when a state is not finite."""
+    lag_half, lag_end, limits, fa, buf, time_row = plant
+    t_next = (k + 1) * dt
+    measure_next = k + 1 < n_steps
+    if twin is None:
+        ok = _advance(x, torque, demand[0], demand[1], k1, k * dt, dt, t_next, lag_half, lag_end, limits, fa, buf,
+                      measure_next, chan, hub)
+    else:
+        leaders, slot, lead, x_c, q_c, k1_c, d_c, chan_c, hub_c, fa_c, buf_c = twin
+        for i in range(leaders.size):
+            c = leaders[i]
+            x_c[i] = x[c]
+            k1_c[i] = k1[c]
+            q_c[i] = torque[c]
+            d_c[0, i] = demand[0, c]
+            d_c[1, i] = demand[1, c]
+        ok = _advance(x_c, q_c, d_c[0], d_c[1], k1_c, k * dt, dt, t_next, lag_half, lag_end, limits, fa_c, buf_c,
+                      measure_next, chan_c, hub_c)
+        for c in range(lead.size):
+            i = slot[lead[c]]
+            x[c] = x_c[i]
+            k1[c] = k1_c[i]
+            torque[c] = q_c[i]
+            if measure_next:
+                chan[:, c] = chan_c[:, i]
+                hub[c] = hub_c[i]
+    if ok and measure_next:
+        for c in range(x.shape[0]):
+            sig[time_row, c] = t_next
+    return ok
+
+
+@_jit
+def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, base, rec, chan, hub, twin):
+    """Steps ``k_start`` to ``k_stop`` - 1 of ``n_steps`` (see the module doc and the engine's
+    loop: the same calls in the same order). Returns -1 when done, the step whose states are not
+    finite, or -(k + 2) when twins parted at step ``k``: its stages have run, its plant part is
+    left to the caller (with the new leaders)."""
+    demand = base[3]
     for k in range(k_start, k_stop):
-        _estimator_kernel(sig[e_in[0]], sig[e_in[1]], sig[e_in[2]], sig[e_in[3]], sig[e_in[4]], sig[e_in[5]],
-                          sig[e_in[6]], *e_args, e_out)
-        _scatter(e_out, e_rows, sig)
-        if sup is not None:
-            s_in, s_rows, s_args, s_out = sup
-            _supervisor_kernel(sig[s_in[0]], sig[s_in[1]], sig[s_in[2]], *s_args, s_out)
-            _scatter(s_out, s_rows, sig)
-        p_sp = sig[b_in[3]] if b_in[3] >= 0 else ones
-        gain = sig[b_in[4]] if b_in[4] >= 0 else ones
-        _baseline_kernel(sig[b_in[0]], sig[b_in[1]], sig[b_in[2]], p_sp, gain, *b_args, b_out)
-        _scatter(b_out, b_rows, sig)
-        record(k, sig, r_rows, acc, weight, edges, has_edge, d)
-        t_next = (k + 1) * dt
-        measure_next = k + 1 < n_steps
-        # the next step's measurement straight into its rows (``chan``, ``hub``: views of ``sig``)
-        if not _advance(x, torque, b_out[0], b_out[1], k1, k * dt, dt, t_next, lag_half, lag_end, limits, fa, buf,
-                        measure_next, chan, hub):
+        _control(k, sig, est, sup, base, rec)
+        if twin is not None and _detach(demand, twin[2]):
+            return -(k + 2)
+        if not _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
             return k
-        if measure_next:
-            for c in range(x.shape[0]):
-                sig[time_row, c] = t_next
     return -1
 
 
@@ -88,8 +150,10 @@ class CompiledLoop:
                          [CompiledWindEstimator, CompiledTlacSupervisor, CompiledBaselineController])
 
     def __init__(self, plant: CompiledPlant, channel_names: list[str], stages: list[Stage], signals: Signals,
-                 recorder: Recorder, dt: float, lag_half: float, lag_end: float):
+                 recorder: Recorder, dt: float, lag_half: float, lag_end: float, x: np.ndarray | None = None,
+                 torque: np.ndarray | None = None):
         n = next(iter(signals.values())).shape[0]
+        self._plant_of = plant
         head = list(channel_names) + ["hub_wind_speed", "time"]
         self.names = head + [k for k in signals if k not in head]
         self.rows = {name: i for i, name in enumerate(self.names)}
@@ -112,6 +176,10 @@ class CompiledLoop:
         self.dt = float(dt)
         # the plant step writes the next measurement into these views (the matrix's first rows)
         self.chan, self.hub = self.sig[: len(channel_names)], self.sig[self.rows["hub_wind_speed"]]
+        #: each case's leader: the first case of the batch with the same wind, states and torque
+        self.lead = np.arange(n) if x is None else _twins(plant.fixed, x, torque)
+        self.twin = self._twin()
+        self.plant_case_steps = 0  #: case-steps the plant integrated (fewer than cases x steps with twins)
 
     def _rows(self, names) -> np.ndarray:
         return np.array([self.rows[k] for k in names], np.int64)
@@ -120,9 +188,59 @@ class CompiledLoop:
             n_steps: int) -> int:
         """Steps ``k_start`` .. ``k_stop`` - 1 of ``n_steps``; ``x``, ``torque`` and the step-start
         rate ``k1`` are updated in place. Returns the first step with non-finite states, or -1."""
-        return _steps(k_start, k_stop, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.est, self.sup,
-                      self.base, self.rec, self.chan, self.hub)
+        k = k_start
+        while True:
+            leaders = self.lead.size if self.twin is None else self.twin[0].size
+            code = _steps(k, k_stop, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.est, self.sup,
+                          self.base, self.rec, self.chan, self.hub, self.twin)
+            done = k_stop if code == -1 else (code if code >= 0 else -code - 2)
+            self.plant_case_steps += (done - k) * leaders
+            if code > -2:
+                if code >= 0:
+                    self.plant_case_steps += leaders
+                return code
+            # twins parted at step ``done``: its plant part with the new leaders, then on
+            self.twin = self._twin()
+            if not _plant(done, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.base[3], self.chan,
+                          self.hub, self.twin):
+                return done
+            self.plant_case_steps += self.lead.size if self.twin is None else self.twin[0].size
+            k = done + 1
+            if k >= k_stop:
+                return -1
+
+    def _twin(self):
+        """The compact plant arrays of the leaders (None when every case leads itself)."""
+        leaders = np.flatnonzero(self.lead == np.arange(self.lead.size))
+        if leaders.size == self.lead.size:
+            return None
+        slot = np.full(self.lead.size, -1, np.int64)
+        slot[leaders] = np.arange(leaders.size)
+        n_l, (n_ch, _), m = leaders.size, self.chan.shape, self._plant_of.buf.x2.shape[1]
+        fixed, buf = self._plant_of.compact(leaders)
+        return (leaders.astype(np.int64), slot, self.lead, np.empty((n_l, m)), np.empty(n_l), np.empty((n_l, m)),
+                np.empty((2, n_l)), np.empty((n_ch, n_l)), np.empty(n_l), fixed, buf)
+
+    @property
+    def leaders(self) -> int:
+        """How many cases the plant integrates now."""
+        return int(np.count_nonzero(self.lead == np.arange(self.lead.size)))
 
     def signals(self) -> Signals:
         """The signal mapping now (copies)."""
         return {name: self.sig[i].copy() for name, i in self.rows.items()}
+
+
+def _twins(fixed, x: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """Each case's leader: the first case with the same wind (every per-case field of the
+    plant's arguments), states and generator torque, bit for bit. Twins stay twins while their
+    stages demand the same pitch and torque: the same inputs, the same trajectory."""
+    from tlac_core.simulation.compiled_step import _PER_CASE
+
+    first: dict[bytes, int] = {}
+    lead = np.empty(x.shape[0], np.int64)
+    for c in range(x.shape[0]):
+        parts = [np.ascontiguousarray(getattr(fixed, name)[c]).tobytes() for name in _PER_CASE]
+        key = b"|".join([*parts, x[c].tobytes(), np.float64(torque[c]).tobytes()])
+        lead[c] = first.setdefault(key, c)
+    return lead

@@ -150,14 +150,16 @@ class CompiledPlant:
             model._par, model._load_par, field._box_address, field._box_shape, field.box_index, field.wind_speed,
             field.sigma_u, field._cos, field._sin, field.dx, float(b.dy), float(b.dz), float(field._inv_zh),
             field.deterministic)
-        self.buf = _Scratch(
-            np.empty((n, 3, 6)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 8)), np.empty((0, 0, 0, 0)),
-            np.zeros((n, 1)), np.empty((3, n, 1)), np.empty(n), np.empty(n), np.empty((n, m)), np.empty((n, m)),
-            np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), np.empty(n), np.empty((3, n, 3, n_el)),
-            np.empty((3, n, 3 * n_el)), np.empty((3, n, 3 * n_el)))
+        self.buf = _scratch(n, n_el, m)
         ps = model.turbine.pitch_servo
         self.limits = np.array([ps.min_angle, ps.max_angle, ps.max_rate], dtype=float)
         self.n_channels = len(model.channel_names)
+
+    def compact(self, cases: np.ndarray) -> tuple:
+        """(fixed arguments, scratch arrays) of the sub-batch ``cases`` (indices), in that order."""
+        f = self.fixed
+        fixed = f._replace(**{name: np.ascontiguousarray(getattr(f, name)[cases]) for name in _PER_CASE})
+        return fixed, _scratch(len(cases), f.geo.shape[1], self.buf.x2.shape[1])
 
     def measure(self, t: float, x: np.ndarray, pitch_ref: np.ndarray, torque: np.ndarray):
         """(state rate, channels (n_channels, n), hub wind (n,)) at states ``x`` and time ``t`` [s],
@@ -180,6 +182,19 @@ class CompiledPlant:
                       float(lag_half),
                       float(lag_end), self.limits, self.fixed, self.buf, bool(measure_next), channels, hub)
         return ok, channels, hub
+
+
+#: the fields of _Fixed that hold one value (or row) per case
+_PER_CASE = ("box_index", "speed", "sigma", "cos_t", "sin_t", "dx", "det")
+
+
+def _scratch(n: int, n_el: int, m: int) -> _Scratch:
+    """The scratch arrays of a step of ``n`` cases (``n_el`` elements a blade, ``m`` states)."""
+    return _Scratch(
+        np.empty((n, 3, 6)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 8)), np.empty((0, 0, 0, 0)),
+        np.zeros((n, 1)), np.empty((3, n, 1)), np.empty(n), np.empty(n), np.empty((n, m)), np.empty((n, m)),
+        np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), np.empty(n), np.empty((3, n, 3, n_el)),
+        np.empty((3, n, 3 * n_el)), np.empty((3, n, 3 * n_el)))
 
 
 def _f64(a) -> np.ndarray:

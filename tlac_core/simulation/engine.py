@@ -149,7 +149,7 @@ def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, d
     from tlac_core.simulation.compiled_loop import CompiledLoop
 
     loop = CompiledLoop(plant.plant, model.channel_names, list(stages), signals, rec, dt, plant.lag_half,
-                        plant.lag_end)
+                        plant.lag_end, x, torque)
     k = 0
     while k < n_steps:
         stop = min(n_steps, k + (1 if k == 0 else PROGRESS_STEPS))

@@ -250,6 +250,12 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
     for i in missing:
         setup, c = items[i]
         groups.setdefault((setup.batch_key, c.duration), []).append(i)
+    # one case under several setups goes into one batch, where its twins share the plant's work
+    # while their stages demand the same (tlac_core.simulation.compiled_loop)
+    rank: dict[Case, int] = {}
+    for i in missing:
+        rank.setdefault(items[i][1], len(rank))
+    groups = {g: sorted(idx, key=lambda i: rank[items[i][1]]) for g, idx in groups.items()}
     batches = [idx[j:j + batch_size] for idx in groups.values() for j in range(0, len(idx), batch_size)]
     total = len(items)
     done_before = total - len(missing)

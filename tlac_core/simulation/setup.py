@@ -9,8 +9,8 @@ from __future__ import annotations
 import copy
 import functools
 import hashlib
-from dataclasses import dataclass, field
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from tlac_core.config import BoxConfig, Case, SimulationConfig, SiteConfig

@@ -128,8 +128,8 @@ class WindField:
     @classmethod
     def for_cases(cls, cases: Sequence[Case], box: BoxConfig, site: SiteConfig, hub_height: float,
                   cache_dir: Path, rotor_diameter: float) -> WindField:
-        """The field of ``cases``: sigma_1 per case from IEC 61400-1 and one unit box per case,
-        its own field (seed rule :func:`~tlac_core.wind.boxes.case_seed`) with dx resolved for
+        """The field of ``cases``: sigma_1 per case from IEC 61400-1 and one unit box per distinct
+        case, its own field (seed rule :func:`~tlac_core.wind.boxes.case_seed`) with dx resolved for
         the case (from the cache in ``cache_dir`` or generated, one tensor per geometry). Raises
         :class:`ConfigError` when a box does not cover its case or a rotor of ``rotor_diameter`` [m]."""
         cases = list(cases)
@@ -147,13 +147,16 @@ class WindField:
             box = box.replace(nx=16)
             sources: list = [_zero_box(box)]
         else:
-            sub = [cases[i] for i in turbulent]
+            # a case that appears more than once (one case under several controllers) has one box
+            sub = list(dict.fromkeys(cases[i] for i in turbulent))
             sources = [None] * len(sub)
+            spacing = {}
             for j, resolved, arr in case_boxes(sub, box, hub_height, cache_dir):
-                i = turbulent[j]
-                index[i], dx[i] = j, resolved.dx
+                spacing[sub[j]] = (j, resolved.dx)
                 sources[j] = arr  # a memory map of the cache file (in memory when it could not be cached)
-            if len(sub) < len(cases):  # the deterministic cases of a mixed batch share one zero box
+            for i in turbulent:
+                index[i], dx[i] = spacing[cases[i]]
+            if len(turbulent) < len(cases):  # the deterministic cases of a mixed batch share one zero box
                 sources.append(_zero_box(box))
                 index[[i for i, c in enumerate(cases) if c.deterministic]] = len(sources) - 1
         return cls(sources, box, index, [c.wind_speed for c in cases],

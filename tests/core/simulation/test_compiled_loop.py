@@ -97,3 +97,51 @@ def test_only_the_compositions_it_implements_run_in_the_compiled_loop(plant):
     assert not CompiledLoop.supports([est, sup])
     assert not CompiledLoop.supports([sup, est, base])
     assert not CompiledLoop.supports([est, sup, Changed(base.p, base.efficiency, base.strategy)])
+
+
+@pytest.mark.slow
+def test_twins_share_the_plant_while_their_demands_agree_and_part_when_they_differ(tmp_path_factory, monkeypatch):
+    """One case under several TLAC sets in one batch (a sweep's batch): the loop integrates it once
+    while the sets demand the same pitch and torque, and a set that derates differently leads
+    itself from that step on; every channel stays bit-identical to the step-by-step loop, which
+    integrates every case."""
+    etm, ntm = CASES[1], CASES[0]
+    cases = [etm, etm, etm, ntm, etm]
+    base = default_setup(box=BoxConfig(nx=1024))
+    fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)}
+    params = [TlacParams(t_bs=10.0, t_bl=30.0, rate_limit=0.05, p_lim=p) for p in (0.8, 0.9, 0.8, 0.8, 0.8)]
+    params[4] = dataclasses.replace(params[4], long_buffer=False)
+    setups = [TlacSetup(**fields, tlac=p, thresholds=THRESHOLDS, cutoff=0.1) for p in params]
+    cache = resolve_cache_dir(tmp_path_factory.mktemp("twin-cache"))
+    model = base.model()
+    field = WindField.for_cases(cases, base.box, base.site, base.turbine.rotor.hub_height, cache,
+                                base.turbine.rotor_diameter)
+    assert field.box_index.tolist() == [0, 0, 0, 1, 0]  # one box per distinct case
+    x0, q0 = initial_conditions(model, base.controller, [c.wind_speed for c in cases], base.strategy)
+    loops = []
+    original = CompiledLoop.run
+    monkeypatch.setattr(CompiledLoop, "run", lambda self, *a: loops.append(self) or original(self, *a))
+
+    def run(whole_loop):
+        stages = setups[0].batch_stages(model, cases, setups, cache)
+        return simulate(model, field, stages, base.sim, 40.0, x0, q0, compiled=True, whole_loop=whole_loop)
+
+    steps, whole = run(False), run(True)
+    for name, v in steps.channels.items():
+        assert np.array_equal(whole.channels[name], v, equal_nan=True), name
+    loop = loops[-1]
+    # 0 and 2 are the same set: twins to the end; 1 (p_lim 0.9) and 4 (no long buffer) part from 0
+    assert loop.lead.tolist() == [0, 1, 0, 3, 4]
+    p_sp = whole.channels["power_setpoint"]
+    assert p_sp[1].min() > p_sp[0].min() + 0.05  # 1 parted: it derates to its own p_lim
+    # the work saved, from the step-by-step run: a twin leads itself from the first step where its
+    # demands differ from its leader's, seen in the recorded demands (an output sample covers the
+    # steps around it) to within an output interval either side
+    per_sample = round(base.sim.output_dt / base.sim.dt)
+    demand = np.stack([steps.channels["pitch_reference"], steps.channels["generator_torque_reference"]])
+    low = high = 800 * 2  # the ETM group's leader and the NTM case, every step
+    for twin in (1, 4):
+        first = int(np.flatnonzero(np.any(demand[:, twin] != demand[:, 0], axis=0))[0])
+        low += 800 - (first + 1) * per_sample
+        high += 800 - (first - 1) * per_sample
+    assert low <= loop.plant_case_steps <= high < 800 * 4
