@@ -7,7 +7,7 @@ Figures and targets:
   panel, the KPIs, the replay preview and the result strip drawn (the page answers every
   control from then on); ``first_tab_s`` until the first tab's figures are drawn too
   (coherence, error histograms and the 42,000-point estimation time series); median, min and
-  max of three starts. Target < 5 s.
+  max of three starts. Target < 5 s; issue 13 asks for the first tab within 3 s.
 - ``preview_server_ms``: server-side time of the preview callback per slider move of q (thresholds
   and replay on memoised detector statistics), median and max over the moves; ``preview_tbs_ms``
   for a T_BS change (new detector statistics). ``preview_browser_ms``: a q step by keyboard in the
@@ -219,7 +219,7 @@ def main() -> dict:
         print(f"first usable view after `tlac app` (panel, KPIs and replay preview), {STARTS} starts: median "
               f"{statistics.median(first):.2f} s (min {min(first):.2f}, max {max(first):.2f}); the server answered "
               f"after {statistics.median(http):.2f} s; the first tab's figures all drawn after "
-              f"{statistics.median(tab):.2f} s; target < 5 s", flush=True)
+              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s)", flush=True)
         try:
             time.sleep(8.0)  # the server's warm-up of the other tabs is over
             ms, driven = _browser_preview_ms(page)
