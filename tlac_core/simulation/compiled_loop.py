@@ -23,9 +23,9 @@ initial states and torque; each group has a leader, the group's first case. Ever
 leader's states and measurement, and its stages run on them as on its own. A twin whose demand
 differs from its leader's at a step leads itself from that step on: its states are the leader's
 up to there, which is what it would have computed. Nothing else changes, so the channels stay
-bit-identical to the step-by-step path, which integrates every case. In a 16-set sweep, the sets
-share a case's trajectory up to their first derating, and a long buffer's on/off pair shares it
-up to the long mode.
+bit-identical to the step-by-step path, which integrates every case. In the 16-set sweep of the
+reference set, an NTM case's sets share 15/16 of the plant's work, and an ETM case's about 11 %:
+they part when they first derate.
 """
 
 from __future__ import annotations
@@ -150,10 +150,10 @@ class CompiledLoop:
                          [CompiledWindEstimator, CompiledTlacSupervisor, CompiledBaselineController])
 
     def __init__(self, plant: CompiledPlant, channel_names: list[str], stages: list[Stage], signals: Signals,
-                 recorder: Recorder, dt: float, lag_half: float, lag_end: float, x: np.ndarray | None = None,
-                 torque: np.ndarray | None = None):
+                 recorder: Recorder, dt: float, lag_half: float, lag_end: float, x: np.ndarray,
+                 torque: np.ndarray):
         n = next(iter(signals.values())).shape[0]
-        self._plant_of = plant
+        self.compiled_plant = plant
         head = list(channel_names) + ["hub_wind_speed", "time"]
         self.names = head + [k for k in signals if k not in head]
         self.rows = {name: i for i, name in enumerate(self.names)}
@@ -177,7 +177,7 @@ class CompiledLoop:
         # the plant step writes the next measurement into these views (the matrix's first rows)
         self.chan, self.hub = self.sig[: len(channel_names)], self.sig[self.rows["hub_wind_speed"]]
         #: each case's leader: the first case of the batch with the same wind, states and torque
-        self.lead = np.arange(n) if x is None else _twins(plant.fixed, x, torque)
+        self.lead = _twins(plant.fixed, x, torque)
         self.twin = self._twin()
         self.plant_case_steps = 0  #: case-steps the plant integrated (fewer than cases x steps with twins)
 
@@ -187,27 +187,29 @@ class CompiledLoop:
     def run(self, x: np.ndarray, torque: np.ndarray, k1: np.ndarray, k_start: int, k_stop: int,
             n_steps: int) -> int:
         """Steps ``k_start`` .. ``k_stop`` - 1 of ``n_steps``; ``x``, ``torque`` and the step-start
-        rate ``k1`` are updated in place. Returns the first step with non-finite states, or -1."""
+        rate ``k1`` are updated in place. Returns the first step with non-finite states, or -1.
+        When twins part at a step, the compiled steps stop before its plant part, which runs here
+        with the new leaders."""
         k = k_start
-        while True:
-            leaders = self.lead.size if self.twin is None else self.twin[0].size
+        while k < k_stop:
+            leaders = self._leaders()
             code = _steps(k, k_stop, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.est, self.sup,
                           self.base, self.rec, self.chan, self.hub, self.twin)
-            done = k_stop if code == -1 else (code if code >= 0 else -code - 2)
-            self.plant_case_steps += (done - k) * leaders
-            if code > -2:
-                if code >= 0:
-                    self.plant_case_steps += leaders
+            if code > -2:  # done, or diverged at step ``code``
+                self.plant_case_steps += ((k_stop if code == -1 else code + 1) - k) * leaders
                 return code
-            # twins parted at step ``done``: its plant part with the new leaders, then on
+            parted = -code - 2
+            self.plant_case_steps += (parted - k) * leaders
             self.twin = self._twin()
-            if not _plant(done, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.base[3], self.chan,
+            self.plant_case_steps += self._leaders()
+            if not _plant(parted, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.base[3], self.chan,
                           self.hub, self.twin):
-                return done
-            self.plant_case_steps += self.lead.size if self.twin is None else self.twin[0].size
-            k = done + 1
-            if k >= k_stop:
-                return -1
+                return parted
+            k = parted + 1
+        return -1
+
+    def _leaders(self) -> int:
+        return self.lead.size if self.twin is None else self.twin[0].size
 
     def _twin(self):
         """The compact plant arrays of the leaders (None when every case leads itself)."""
@@ -216,15 +218,10 @@ class CompiledLoop:
             return None
         slot = np.full(self.lead.size, -1, np.int64)
         slot[leaders] = np.arange(leaders.size)
-        n_l, (n_ch, _), m = leaders.size, self.chan.shape, self._plant_of.buf.x2.shape[1]
-        fixed, buf = self._plant_of.compact(leaders)
+        n_l, (n_ch, _), m = leaders.size, self.chan.shape, self.compiled_plant.buf.x2.shape[1]
+        fixed, buf = self.compiled_plant.compact(leaders)
         return (leaders.astype(np.int64), slot, self.lead, np.empty((n_l, m)), np.empty(n_l), np.empty((n_l, m)),
                 np.empty((2, n_l)), np.empty((n_ch, n_l)), np.empty(n_l), fixed, buf)
-
-    @property
-    def leaders(self) -> int:
-        """How many cases the plant integrates now."""
-        return int(np.count_nonzero(self.lead == np.arange(self.lead.size)))
 
     def signals(self) -> Signals:
         """The signal mapping now (copies)."""

@@ -61,14 +61,14 @@ def test_keys_varying_are_the_keys_of_the_full_specs(shared, field, values):
         key_for({**shared, field: v}, format_version=FORMAT_VERSION + 1) for v in values]
 
 
-def test_a_sets_run_keys_are_its_cases_key_specs_keys():
+def test_a_sets_run_keys_are_its_cases_key_specs_keys(tmp_path):
     from tlac_core.simulation.cases import resolve_case_set
     from tlac_core.simulation.setup import default_setup
     from tlac_core.store import Store
     from tlac_core.workflow.runs import run_keys
 
     setup, cases = default_setup(), resolve_case_set("reference").cases()[:5]
-    assert run_keys(Store, setup, cases) == [key_for(setup.key_spec(c)) for c in cases]
+    assert run_keys(Store(tmp_path / "store"), setup, cases) == [key_for(setup.key_spec(c)) for c in cases]
 
 
 @pytest.mark.parametrize("change", [
