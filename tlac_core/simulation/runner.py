@@ -10,8 +10,8 @@ one :attr:`~tlac_core.simulation.setup.Setup.batch_key` (TLAC parameter sets on 
 share batches, each case with its own setup's supervisor parameters and stored under its own
 setup's key, so every entry is the one a separate run of that setup stores.
 
-The store is passed in (any object with ``key_for``, ``get``, ``put``; see tlac_core.store), so
-this layer never imports it.
+The store is passed in (any object with ``key_for``, ``keys_varying``, ``contains``, ``get``,
+``put``; see tlac_core.store), so this layer never imports it.
 
 Progress on an executor: each task writes its batch's time-step progress into a small file of a
 private temporary directory (at most every :data:`TASK_REPORT_S`), and the parent, while it waits
@@ -46,7 +46,7 @@ from tlac_core.simulation.result import SimulationResult
 from tlac_core.simulation.setup import Setup
 from tlac_core.wind.field import WindField
 
-__all__ = ["run_batch", "run_cases", "run_case_sets", "process_pool", "RunSummary", "DEFAULT_BATCH"]
+__all__ = ["run_batch", "run_cases", "run_case_sets", "run_keys", "process_pool", "RunSummary", "DEFAULT_BATCH"]
 
 #: Cases per task. Fixed, so that every executor runs the same batches.
 DEFAULT_BATCH = 18
@@ -203,6 +203,12 @@ def run_cases(
     return _run_items([(setup, c) for c in cases], store, executor, cache_dir, batch_size, progress, time_limit)
 
 
+def run_keys(store, setup: Setup, cases: Sequence[Case]) -> list[str]:
+    """The keys of ``cases`` run with ``setup`` in ``store``: ``store.key_for(setup.key_spec(c))``
+    of each, with the setup's part encoded once (a key costs a millisecond otherwise)."""
+    return store.keys_varying(*setup.key_specs(cases))
+
+
 def run_case_sets(
     jobs: Sequence[tuple[Setup, Sequence[Case]]],
     store,
@@ -241,7 +247,13 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
     for setup, c in items:  # fail before any work when a box cannot cover a case (deterministic cases need none)
         if not c.deterministic:
             setup.box.check_covers(c.wind_speed, c.duration, setup.turbine.rotor_diameter)
-    keys = [store.key_for(setup.key_spec(c)) for setup, c in items]
+    by_setup: dict[int, list[int]] = {}
+    for i, (setup, _) in enumerate(items):
+        by_setup.setdefault(id(setup), []).append(i)
+    keys = [""] * len(items)
+    for idx in by_setup.values():
+        for i, key in zip(idx, run_keys(store, items[idx[0]][0], [items[i][1] for i in idx]), strict=True):
+            keys[i] = key
     todo = [i for i, k in enumerate(keys) if not store.contains(k) or store.get(k) is None]
     todo_unique = list(dict.fromkeys(keys[i] for i in todo))  # the same case twice runs once
     first = {k: i for i, k in reversed(list(enumerate(keys)))}

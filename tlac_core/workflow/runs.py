@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from tlac_core.analysis.runs import RunData
 from tlac_core.config import Case
 from tlac_core.schema import ConfigError
-from tlac_core.simulation.runner import DEFAULT_BATCH, RunSummary, run_cases
+from tlac_core.simulation.runner import DEFAULT_BATCH, RunSummary, run_cases, run_keys
 from tlac_core.simulation.setup import Setup
 from tlac_core.workflow.snapshots import load_snapshot, save_snapshot
 
@@ -20,14 +20,6 @@ def case_row(case: Case) -> dict:
     return {"model": case.model, "dlc": case.dlc, "wind_speed": case.wind_speed, "seed": case.seed,
             "direction_deg": round(math.degrees(case.direction), 9), "turbulence_class": case.turbulence_class,
             "transient": case.transient, "label": case.label}
-
-
-def run_keys(store, setup: Setup, cases: Sequence[Case]) -> list[str]:
-    """The keys of ``cases`` run with ``setup`` in ``store``: ``store.key_for(setup.key_spec(c))``
-    of each, the setup's part encoded once (when the store has ``keys_varying``)."""
-    if not hasattr(store, "keys_varying"):
-        return [store.key_for(setup.key_spec(c)) for c in cases]
-    return store.keys_varying(*setup.key_specs(cases))
 
 
 def missing_cases(store, setup: Setup, cases: Sequence[Case]) -> list[Case]:
