@@ -1,4 +1,4 @@
-"""Blade element momentum aerodynamics with dynamic inflow, one blade element at a time.
+"""Blade element momentum aerodynamics with dynamic inflow, a blade's elements at a time.
 
 Per element: inflow angle from the local normal and tangential relative speeds (with the induced
 velocities), angle of attack from twist and pitch, cl/cd from thickness-blended polars on a
@@ -7,8 +7,8 @@ balance with Glauert's high-induction correction (Hansen, *Aerodynamics of Wind 
 ch. 10), and Øye's two-stage dynamic-inflow filter that relaxes the induced velocities towards
 their quasi-steady values.
 
-The element physics is written once, as numba-compiled scalar functions, and called from the
-batched kernels of :mod:`tlac_core.turbine.model` (time domain) and :mod:`tlac_core.turbine.steady`
+The element physics is written once, as numba-compiled functions over a blade's elements
+(:func:`blade_loads`, in passes the processor can overlap) and called from the batched kernels of :mod:`tlac_core.turbine.model` (time domain) and :mod:`tlac_core.turbine.steady`
 (operating points and coefficient tables). numba is used because the hot loop evaluates
 36 cases x 3 blades x ~18 elements about 56,000 times per 700 s run; with numpy each evaluation
 costs ~0.4 ms of pure call overhead, five times the arithmetic.
@@ -36,6 +36,9 @@ __all__ = [
     "prandtl_loss",
     "glauert_factor",
     "element_loads",
+    "blade_loads",
+    "LOAD_ROWS",
+    "N_LOAD_ROWS",
     "OYE_K",
     "oye_time_constant",
 ]
@@ -135,14 +138,29 @@ def polar_lookup(cl_row, cd_row, aoa, step):
 
 
 @jit
+def loss_exponents(n_blades, r, tip, hub, sin_phi):
+    """The exponents g of Prandtl's tip and hub factors (2/pi) acos(exp(-g)) at radius ``r`` [m]:
+    B (R - r) / (2 r sin phi) and B (r - r_hub) / (2 r_hub sin phi)."""
+    s = max(abs(sin_phi), 1e-3)
+    return 0.5 * n_blades * (tip - r) / (r * s), 0.5 * n_blades * (r - hub) / (max(hub, 1e-3) * s)
+
+
+@jit
+def loss_factor(g_tip, g_hub):
+    """Prandtl's tip-loss x hub-loss factor F in (0, 1] of the exponents of :func:`loss_exponents`."""
+    f = 1.0
+    if g_tip < 25.0:  # beyond, exp(-g) < 1.4e-11 and the factor is 1 to double precision
+        f *= (2.0 / math.pi) * math.acos(math.exp(-g_tip))
+    if g_hub < 25.0:
+        f *= (2.0 / math.pi) * math.acos(math.exp(-g_hub))
+    return max(f, 1e-3)
+
+
+@jit
 def prandtl_loss(n_blades, r, tip, hub, sin_phi):
     """Prandtl's tip-loss x hub-loss factor F in (0, 1] at radius ``r`` [m]."""
-    s = max(abs(sin_phi), 1e-3)
-    f = 1.0
-    for g in (0.5 * n_blades * (tip - r) / (r * s), 0.5 * n_blades * (r - hub) / (max(hub, 1e-3) * s)):
-        if g < 25.0:  # beyond, exp(-g) < 1.4e-11 and the factor is 1 to double precision
-            f *= (2.0 / math.pi) * math.acos(math.exp(-g))
-    return max(f, 1e-3)
+    g_tip, g_hub = loss_exponents(n_blades, r, tip, hub, sin_phi)
+    return loss_factor(g_tip, g_hub)
 
 
 @jit
@@ -161,34 +179,74 @@ def oye_time_constant(a, u0, tip):
     return 1.1 / (1.0 - 1.3 * a) * tip / max(u0, 1.0)
 
 
+#: rows of :func:`blade_loads`' output: the results, then the passes' scratch rows
+LOAD_ROWS = ("p_n", "p_t", "w_n_qs", "w_t_qs", "phi", "aoa")
+_COS, _SIN, _SPEED2, _LIFT, _LOSS, _G_HUB = range(6, 12)
+N_LOAD_ROWS = 12
+
+
 @jit
-def element_loads(v_n, v_t, v_inplane, w_n, w_t, pitch, twist, chord, r, cl_row, cd_row, step,
-                  n_blades, tip, hub, rho):
-    """Forces and quasi-steady induction of one element.
+def blade_loads(v_n, v_t, v_inplane, w_n, w_t, pitch, twist, chord, r, cl, cd, step, n_blades, tip, hub, rho,
+                out):
+    """Forces and quasi-steady induction of a blade's elements (arrays (n_el,); ``cl``, ``cd``
+    the element polar tables (n_el, n_aoa)) into ``out`` (N_LOAD_ROWS, n_el), rows LOAD_ROWS.
 
     ``v_n``, ``v_t``: free relative speeds normal (downwind) and tangential (towards the blade)
     [m/s]; ``v_inplane``: magnitude of the free wind's in-plane part [m/s]; ``w_n``, ``w_t``:
-    current induced velocities [m/s]; ``pitch``, ``twist`` [rad]; ``chord``, ``r`` [m].
-    Returns (p_n, p_t [N/m], w_n_qs, w_t_qs [m/s], phi, aoa [rad]) with
+    current induced velocities [m/s]; ``pitch`` (scalar), ``twist`` [rad]; ``chord``, ``r`` [m].
+    Gives p_n, p_t [N/m], w_n_qs, w_t_qs [m/s], phi, aoa [rad] with
     W_qs = B L (cos phi, sin phi) / (4 pi rho r F |V0 + f_g n (n.W)|).
+
+    The element chain is long and serial (a square root, atan2, the polar, exp and acos of the
+    loss, divisions); it runs as one pass per link over the elements, so that the processor
+    overlaps the elements' library calls and the arithmetic passes vectorise. Each element's
+    arithmetic is the same in the same order as one element at a time: the results are too.
     """
-    un = v_n - w_n
-    ut = v_t + w_t
-    speed2 = un * un + ut * ut
-    speed = math.sqrt(speed2)
-    inv = 1.0 / max(speed, 1e-6)
-    cos_phi, sin_phi = ut * inv, un * inv
-    phi = math.atan2(un, ut)
-    aoa = phi - twist - pitch
-    cl, cd = polar_lookup(cl_row, cd_row, aoa, step)
-    q = 0.5 * rho * speed2 * chord
-    lift, drag = q * cl, q * cd
-    p_n = lift * cos_phi + drag * sin_phi
-    p_t = lift * sin_phi - drag * cos_phi
-    f = prandtl_loss(n_blades, r, tip, hub, sin_phi)
-    vn_safe = v_n if abs(v_n) >= 0.1 else 0.1
-    fg = glauert_factor(max(w_n / vn_safe, 1e-9))
-    vn_eff = v_n - fg * w_n
-    denom = max(math.sqrt(v_inplane * v_inplane + vn_eff * vn_eff), 0.1)
-    scale = n_blades * lift / (4.0 * math.pi * rho * r * f * denom)
-    return p_n, p_t, scale * cos_phi, scale * sin_phi, phi, aoa
+    n_el = v_n.shape[0]
+    for e in range(n_el):
+        un = v_n[e] - w_n[e]
+        ut = v_t[e] + w_t[e]
+        speed2 = un * un + ut * ut
+        inv = 1.0 / max(math.sqrt(speed2), 1e-6)
+        out[_COS, e] = ut * inv
+        out[_SIN, e] = un * inv
+        out[_SPEED2, e] = speed2
+        out[_LIFT, e] = un  # scratch until the lift pass
+        out[_LOSS, e] = ut
+    for e in range(n_el):
+        phi = math.atan2(out[_LIFT, e], out[_LOSS, e])
+        out[4, e] = phi
+        out[5, e] = phi - twist[e] - pitch
+    for e in range(n_el):
+        cl_e, cd_e = polar_lookup(cl[e], cd[e], out[5, e], step)
+        q = 0.5 * rho * out[_SPEED2, e] * chord[e]
+        lift, drag = q * cl_e, q * cd_e
+        cos_phi, sin_phi = out[_COS, e], out[_SIN, e]
+        out[0, e] = lift * cos_phi + drag * sin_phi
+        out[1, e] = lift * sin_phi - drag * cos_phi
+        out[_LIFT, e] = lift
+    for e in range(n_el):
+        out[_LOSS, e], out[_G_HUB, e] = loss_exponents(n_blades, r[e], tip, hub, out[_SIN, e])
+    for e in range(n_el):
+        out[_LOSS, e] = loss_factor(out[_LOSS, e], out[_G_HUB, e])
+    for e in range(n_el):
+        vn = v_n[e]
+        vn_safe = vn if abs(vn) >= 0.1 else 0.1
+        fg = glauert_factor(max(w_n[e] / vn_safe, 1e-9))
+        vn_eff = vn - fg * w_n[e]
+        denom = max(math.sqrt(v_inplane[e] * v_inplane[e] + vn_eff * vn_eff), 0.1)
+        scale = n_blades * out[_LIFT, e] / (4.0 * math.pi * rho * r[e] * out[_LOSS, e] * denom)
+        out[2, e] = scale * out[_COS, e]
+        out[3, e] = scale * out[_SIN, e]
+
+
+@jit
+def element_loads(v_n, v_t, v_inplane, w_n, w_t, pitch, twist, chord, r, cl_row, cd_row, step,
+                  n_blades, tip, hub, rho):
+    """:func:`blade_loads` of one element (scalars, its polar rows ``cl_row``, ``cd_row``):
+    returns (p_n, p_t [N/m], w_n_qs, w_t_qs [m/s], phi, aoa [rad])."""
+    out = np.empty((N_LOAD_ROWS, 1))
+    blade_loads(np.array([v_n]), np.array([v_t]), np.array([v_inplane]), np.array([w_n]), np.array([w_t]), pitch,
+                np.array([twist]), np.array([chord]), np.array([r]), cl_row.reshape((1, cl_row.size)),
+                cd_row.reshape((1, cd_row.size)), step, n_blades, tip, hub, rho, out)
+    return out[0, 0], out[1, 0], out[2, 0], out[3, 0], out[4, 0], out[5, 0]

@@ -124,6 +124,10 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
     nx, tx, ez, tz, bx, bz = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     r_f = np.empty(3)
     s = np.empty(6)
+    loads = np.empty((aero.N_LOAD_ROWS, n_el))
+    tau_ratio = np.empty(n_el)  # Øye's second time constant over the first, per element
+    for e in range(n_el):
+        tau_ratio[e] = 0.39 - 0.26 * (geo[_GEO_R, e] / tip) ** 2
     i0 = 12
     for c in range(n):
         omega, q_t, v_t_top, pitch = x[c, 1], x[c, 2], x[c, 3], x[c, 10]
@@ -158,20 +162,22 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         for b in range(3):
             s[:] = 0.0
             s_mode = 0.0
+            j0 = i0 + b * n_el
+            w_n = x[c, j0 + 3 * n_el:j0 + 4 * n_el]
+            w_t = x[c, j0 + 9 * n_el:j0 + 10 * n_el]
+            aero.blade_loads(vn_b[b], vt_b[b], vip_b[b], w_n, w_t, pitch, geo[_GEO_TWIST], geo[_GEO_CHORD],
+                             geo[_GEO_R], cl, cd, step, nb, tip, hub, rho, loads)
             for e in range(n_el):
-                j = i0 + b * n_el + e
-                y_n, w_n = x[c, j], x[c, j + 3 * n_el]
-                y_t, w_t = x[c, j + 6 * n_el], x[c, j + 9 * n_el]
+                j = j0 + e
+                y_n, y_t = x[c, j], x[c, j + 6 * n_el]
+                p_n, p_t, wqs_n, wqs_t = loads[0, e], loads[1, e], loads[2, e], loads[3, e]
                 r, dr = geo[_GEO_R, e], geo[_GEO_DR, e]
-                p_n, p_t, wqs_n, wqs_t, phi, aoa = aero.element_loads(
-                    vn_b[b, e], vt_b[b, e], vip_b[b, e], w_n, w_t, pitch, geo[_GEO_TWIST, e],
-                    geo[_GEO_CHORD, e], r, cl[e], cd[e], step, nb, tip, hub, rho)
                 t1 = 1.0 if steady else tau1
-                t2 = 1.0 if steady else (0.39 - 0.26 * (r / tip) ** 2) * tau1
+                t2 = 1.0 if steady else tau_ratio[e] * tau1
                 dx[c, j] = ((1.0 - aero.OYE_K) * wqs_n - y_n) / t1
-                dx[c, j + 3 * n_el] = (y_n + aero.OYE_K * wqs_n - w_n) / t2
+                dx[c, j + 3 * n_el] = (y_n + aero.OYE_K * wqs_n - w_n[e]) / t2
                 dx[c, j + 6 * n_el] = ((1.0 - aero.OYE_K) * wqs_t - y_t) / t1
-                dx[c, j + 9 * n_el] = (y_t + aero.OYE_K * wqs_t - w_t) / t2
+                dx[c, j + 9 * n_el] = (y_t + aero.OYE_K * wqs_t - w_t[e]) / t2
                 s[0] += p_n * dr
                 s[1] += p_t * dr
                 s[2] += p_n * (r - hub) * dr
@@ -182,8 +188,8 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
                 if keep:
                     elem_out[c, b, e, 0] = p_n
                     elem_out[c, b, e, 1] = p_t
-                    elem_out[c, b, e, 2] = phi
-                    elem_out[c, b, e, 3] = aoa
+                    elem_out[c, b, e, 2] = loads[4, e]
+                    elem_out[c, b, e, 3] = loads[5, e]
             for k in range(6):
                 sums[c, b, k] = s[k]
             torque += cc * s[5]
