@@ -150,7 +150,8 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
                 vn_b[b, e] = vn
                 vt_b[b, e] = omega * geo[_GEO_R, e] * cc - wt + v_t_top * et[0]
                 vip_b[b, e] = math.sqrt(max(uu * uu + vv * vv + ww * ww - wn * wn, 0.0))
-                sum_vn += vn
+            for e in range(n_el):  # the sums apart: the loop above vectorises
+                sum_vn += vn_b[b, e]
                 sum_wn += x[c, i0 + (1 * 3 + b) * n_el + e]
         u0 = sum_vn / (3 * n_el)
         tau1 = aero.oye_time_constant(sum_wn / (3 * n_el) / max(u0, 1.0), u0, tip)
@@ -160,24 +161,26 @@ def _derivative_kernel(x, pitch_ref, gen_torque, u, v, w, geo, cl, cd, par, dx, 
         fz = 0.0
         tilt = 0.0
         for b in range(3):
-            s[:] = 0.0
-            s_mode = 0.0
             j0 = i0 + b * n_el
             w_n = x[c, j0 + 3 * n_el:j0 + 4 * n_el]
             w_t = x[c, j0 + 9 * n_el:j0 + 10 * n_el]
             aero.blade_loads(vn_b[b], vt_b[b], vip_b[b], w_n, w_t, pitch, geo[_GEO_TWIST], geo[_GEO_CHORD],
                              geo[_GEO_R], cl, cd, step, nb, tip, hub, rho, loads)
-            for e in range(n_el):
+            t1 = 1.0 if steady else tau1
+            for e in range(n_el):  # Øye's filter (vectorises), then the sums
                 j = j0 + e
                 y_n, y_t = x[c, j], x[c, j + 6 * n_el]
-                p_n, p_t, wqs_n, wqs_t = loads[0, e], loads[1, e], loads[2, e], loads[3, e]
-                r, dr = geo[_GEO_R, e], geo[_GEO_DR, e]
-                t1 = 1.0 if steady else tau1
+                wqs_n, wqs_t = loads[2, e], loads[3, e]
                 t2 = 1.0 if steady else tau_ratio[e] * tau1
                 dx[c, j] = ((1.0 - aero.OYE_K) * wqs_n - y_n) / t1
                 dx[c, j + 3 * n_el] = (y_n + aero.OYE_K * wqs_n - w_n[e]) / t2
                 dx[c, j + 6 * n_el] = ((1.0 - aero.OYE_K) * wqs_t - y_t) / t1
                 dx[c, j + 9 * n_el] = (y_t + aero.OYE_K * wqs_t - w_t[e]) / t2
+            s[:] = 0.0
+            s_mode = 0.0
+            for e in range(n_el):
+                p_n, p_t = loads[0, e], loads[1, e]
+                r, dr = geo[_GEO_R, e], geo[_GEO_DR, e]
                 s[0] += p_n * dr
                 s[1] += p_t * dr
                 s[2] += p_n * (r - hub) * dr
