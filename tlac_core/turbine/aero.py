@@ -8,10 +8,12 @@ ch. 10), and Øye's two-stage dynamic-inflow filter that relaxes the induced vel
 their quasi-steady values.
 
 The element physics is written once, as numba-compiled functions over a blade's elements
-(:func:`blade_loads`, in passes the processor can overlap) and called from the batched kernels of :mod:`tlac_core.turbine.model` (time domain) and :mod:`tlac_core.turbine.steady`
-(operating points and coefficient tables). numba is used because the hot loop evaluates
-36 cases x 3 blades x ~18 elements about 56,000 times per 700 s run; with numpy each evaluation
-costs ~0.4 ms of pure call overhead, five times the arithmetic.
+(:func:`blade_loads`, in passes the processor can overlap), and called from the batched kernels
+of :mod:`tlac_core.turbine.model` (time domain) and :mod:`tlac_core.turbine.steady` (operating
+points and coefficient tables). numba is used because the hot loop evaluates 36 cases x 3 blades
+x ~18 elements about 56,000 times per 700 s run; with numpy each evaluation costs ~0.4 ms of pure
+call overhead, five times the arithmetic. Prandtl's factor comes from a table (error below 1e-11):
+its closed form's exp and acos were a third of an element's time.
 
 Sign conventions: the normal direction is downwind (thrust-wise, out of the coned rotor plane);
 the tangential direction is the direction of blade motion. ``p_n`` > 0 pushes the blade downwind,
@@ -145,14 +147,44 @@ def loss_exponents(n_blades, r, tip, hub, sin_phi):
     return 0.5 * n_blades * (tip - r) / (r * s), 0.5 * n_blades * (r - hub) / (max(hub, 1e-3) * s)
 
 
+def _loss_table(n: int, u_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Prandtl's factor (2/pi) acos(exp(-u^2)) and its slope per grid step at u = 0, h, .. (n + 1) h
+    (h = u_max / n): the cubic Hermite table of :func:`_prandtl_factor`."""
+    u = np.arange(n + 2) * (u_max / n)
+    e = np.exp(-u * u)
+    slope = np.full(u.size, (2.0 / np.pi) * math.sqrt(2.0))  # the limit at u = 0
+    slope[1:] = (2.0 / np.pi) * 2.0 * u[1:] * e[1:] / np.sqrt(-np.expm1(-2.0 * u[1:] ** 2))
+    return (2.0 / np.pi) * np.arccos(e), slope * (u_max / n)
+
+
+#: Prandtl's factor on u = sqrt(g) up to g = 25, where it is 1 to 1.4e-11 (a cubic Hermite table:
+#: its interpolation error is below 1e-11, tests/core/turbine/test_aero.py; the closed form costs
+#: an exp and an acos, a third of an element's time)
+_LOSS_N, _LOSS_U_MAX = 2048, 5.0
+_LOSS_F, _LOSS_SLOPE = _loss_table(_LOSS_N, _LOSS_U_MAX)
+
+
+@jit
+def _prandtl_factor(g):
+    """(2/pi) acos(exp(-g)) for 0 <= g <= 25, from the table (smooth in u = sqrt(g), which takes
+    the square-root rise of the factor at g = 0)."""
+    pos = math.sqrt(max(g, 0.0)) * (_LOSS_N / _LOSS_U_MAX)
+    i = int(pos)
+    t = pos - i
+    t2 = t * t
+    t3 = t2 * t
+    return ((2.0 * t3 - 3.0 * t2 + 1.0) * _LOSS_F[i] + (t3 - 2.0 * t2 + t) * _LOSS_SLOPE[i]
+            + (3.0 * t2 - 2.0 * t3) * _LOSS_F[i + 1] + (t3 - t2) * _LOSS_SLOPE[i + 1])
+
+
 @jit
 def loss_factor(g_tip, g_hub):
     """Prandtl's tip-loss x hub-loss factor F in (0, 1] of the exponents of :func:`loss_exponents`."""
     f = 1.0
     if g_tip < 25.0:  # beyond, exp(-g) < 1.4e-11 and the factor is 1 to double precision
-        f *= (2.0 / math.pi) * math.acos(math.exp(-g_tip))
+        f *= _prandtl_factor(g_tip)
     if g_hub < 25.0:
-        f *= (2.0 / math.pi) * math.acos(math.exp(-g_hub))
+        f *= _prandtl_factor(g_hub)
     return max(f, 1e-3)
 
 

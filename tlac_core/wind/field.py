@@ -256,6 +256,15 @@ def _case_terms(row, t):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
+    """Component ``k`` of the trilinear sum over the cell's eight corners (weights a.. on the
+    plane ix, b.. on jx; the digits are the y and z offsets)."""
+    return (nodes[ix, iy, iz, k] * a00 + nodes[ix, iy, iz + 1, k] * a01 + nodes[ix, iy + 1, iz, k] * a10
+            + nodes[ix, iy + 1, iz + 1, k] * a11 + nodes[jx, iy, iz, k] * b00 + nodes[jx, iy, iz + 1, k] * b01
+            + nodes[jx, iy + 1, iz, k] * b10 + nodes[jx, iy + 1, iz + 1, k] * b11)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
                    det, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
@@ -288,21 +297,14 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
             iz = int(fz)
             wy = fy - iy
             wz = fz - iz
-            vel0 = 0.0
-            vel1 = 0.0
-            vel2 = 0.0
-            for k in range(3):
-                c00 = nodes[ix, iy, iz, k] * (1 - wx) + nodes[jx, iy, iz, k] * wx
-                c01 = nodes[ix, iy, iz + 1, k] * (1 - wx) + nodes[jx, iy, iz + 1, k] * wx
-                c10 = nodes[ix, iy + 1, iz, k] * (1 - wx) + nodes[jx, iy + 1, iz, k] * wx
-                c11 = nodes[ix, iy + 1, iz + 1, k] * (1 - wx) + nodes[jx, iy + 1, iz + 1, k] * wx
-                val = (c00 * (1 - wz) + c01 * wz) * (1 - wy) + (c10 * (1 - wz) + c11 * wz) * wy
-                if k == 0:
-                    vel0 = val
-                elif k == 1:
-                    vel1 = val
-                else:
-                    vel2 = val
+            # the eight corners' weights, shared by the three components
+            w_y0, w_y1 = (1.0 - wy) * (1.0 - wz), wy * (1.0 - wz)
+            w_y0z, w_y1z = (1.0 - wy) * wz, wy * wz
+            a00, a01, a10, a11 = (1.0 - wx) * w_y0, (1.0 - wx) * w_y0z, (1.0 - wx) * w_y1, (1.0 - wx) * w_y1z
+            b00, b01, b10, b11 = wx * w_y0, wx * w_y0z, wx * w_y1, wx * w_y1z
+            vel0 = _corners(nodes, ix, jx, iy, iz, 0, a00, a01, a10, a11, b00, b01, b10, b11)
+            vel1 = _corners(nodes, ix, jx, iy, iz, 1, a00, a01, a10, a11, b00, b01, b10, b11)
+            vel2 = _corners(nodes, ix, jx, iy, iz, 2, a00, a01, a10, a11, b00, b01, b10, b11)
             ratio = max(zr * inv_zh + 1.0, 0.0)
             prof = speed[c] * (ratio**alpha if alpha != 0.0 else 1.0)
             prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame

@@ -115,3 +115,21 @@ def test_prandtl_factor_limits():
     assert aero.prandtl_loss(3, TIP, TIP, HUB, 0.2) == pytest.approx(1e-3)
     r = HUB + 2 * HUB * 0.5 / 3  # f_hub = 1 at sin phi = 0.5
     assert aero.prandtl_loss(3, r, TIP, HUB, 0.5) == pytest.approx(0.7602, abs=1e-4)
+
+
+def test_prandtl_factor_table_matches_the_closed_form():
+    """The tabulated factor is (2/pi) acos(exp(-g)) to 2e-11 over the tabulated range, dense near
+    g = 0 where it rises like sqrt(g), and at the grid's end; beyond g = 25 it is 1."""
+    g = np.concatenate([np.linspace(0.0, 25.0, 200_001)[:-1], np.geomspace(1e-14, 1e-2, 2_000),
+                        [np.nextafter(25.0, 0.0)]])
+    exact = np.maximum((2.0 / np.pi) * np.arccos(np.exp(-g)), 1e-3)
+    table = np.array([aero.loss_factor(x, 99.0) for x in g])
+    assert np.max(np.abs(table - exact)) < 2e-11
+    assert aero.loss_factor(30.0, 40.0) == 1.0
+    # the product of tip and hub factors, through the exponents of the element's geometry
+    r, s = 20.0, 0.3
+    g_tip, g_hub = 1.5 * (TIP - r) / (r * s), 1.5 * (r - HUB) / (HUB * s)
+    assert g_tip < 25.0
+    expected = (2.0 / np.pi) * np.arccos(np.exp(-g_tip)) * (1.0 if g_hub >= 25.0 else
+                                                             (2.0 / np.pi) * np.arccos(np.exp(-g_hub)))
+    assert aero.prandtl_loss(3, r, TIP, HUB, s) == pytest.approx(expected, abs=2e-11)
