@@ -12,8 +12,9 @@ The element physics is written once, as numba-compiled functions over a blade's 
 of :mod:`tlac_core.turbine.model` (time domain) and :mod:`tlac_core.turbine.steady` (operating
 points and coefficient tables). numba is used because the hot loop evaluates 36 cases x 3 blades
 x ~18 elements about 56,000 times per 700 s run; with numpy each evaluation costs ~0.4 ms of pure
-call overhead, five times the arithmetic. Prandtl's factor comes from a table (error below 1e-11):
-its closed form's exp and acos were a third of an element's time.
+call overhead, five times the arithmetic. Prandtl's factor comes from a table (error below 1e-11)
+and the inflow angle from a polynomial (1e-14 rad): libm's exp, acos and atan2, a call each per
+element, were half of an element's time.
 
 Sign conventions: the normal direction is downwind (thrust-wise, out of the coned rotor plane);
 the tangential direction is the direction of blade motion. ``p_n`` > 0 pushes the blade downwind,
@@ -149,12 +150,16 @@ def loss_exponents(n_blades, r, tip, hub, sin_phi):
 
 def _loss_table(n: int, u_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Prandtl's factor (2/pi) acos(exp(-u^2)) and its slope per grid step at u = 0, h, .. (n + 1) h
-    (h = u_max / n): the cubic Hermite table of :func:`_prandtl_factor`."""
-    u = np.arange(n + 2) * (u_max / n)
-    e = np.exp(-u * u)
-    slope = np.full(u.size, (2.0 / np.pi) * math.sqrt(2.0))  # the limit at u = 0
-    slope[1:] = (2.0 / np.pi) * 2.0 * u[1:] * e[1:] / np.sqrt(-np.expm1(-2.0 * u[1:] ** 2))
-    return (2.0 / np.pi) * np.arccos(e), slope * (u_max / n)
+    (h = u_max / n): the cubic Hermite table of :func:`_prandtl_factor`. Computed with libm's
+    scalar functions (math), which every machine evaluates alike (numpy's vector ones vary by CPU)."""
+    h = u_max / n
+    f, slope = [], []
+    for i in range(n + 2):
+        u = i * h
+        f.append((2.0 / math.pi) * math.acos(math.exp(-u * u)))
+        d = math.sqrt(2.0) if i == 0 else 2.0 * u * math.exp(-u * u) / math.sqrt(-math.expm1(-2.0 * u * u))
+        slope.append((2.0 / math.pi) * d * h)  # at u = 0, the limit of the slope
+    return np.array(f), np.array(slope)
 
 
 #: Prandtl's factor on u = sqrt(g) up to g = 25, where it is 1 to 1.4e-11 (a cubic Hermite table:
@@ -211,6 +216,38 @@ def oye_time_constant(a, u0, tip):
     return 1.1 / (1.0 - 1.3 * a) * tip / max(u0, 1.0)
 
 
+#: Chebyshev coefficients of atan(sqrt(t)) / sqrt(t) on t in [0, 1] (interpolated at 17 points
+#: from math.atan; written out so that every machine evaluates the same polynomial)
+_ATAN_CHEB = np.array([
+    0.8813735870195429, -0.10589292454670585, 0.011135842059405435, -0.0013811950036003847,
+    0.00018574297327832916, -2.6215196112678904e-05, 3.82103659391142e-06, -5.699186164974548e-07,
+    8.648877754776821e-08, -1.3303383827154827e-08, 2.0685044118812e-09, -3.2448616382392335e-10,
+    5.127781341597758e-11, -8.154525002609201e-12, 1.3015233696313468e-12, -2.0899452065986465e-13,
+    3.051251844373616e-14])
+
+
+@jit
+def inflow_angle(un, ut):
+    """atan2(un, ut) [rad] within 1e-14 (tests/core/turbine/test_aero.py): a polynomial the
+    compiler vectorises over the elements, where libm's atan2 is a call per element (a fifth of an
+    element's time). The ratio of the smaller to the larger magnitude a in [0, 1] gives
+    atan(a) = a p(a^2), then the octant."""
+    ay, ax = abs(un), abs(ut)
+    hi, lo = max(ay, ax), min(ay, ax)
+    a = lo / hi if hi > 0.0 else 0.0
+    u = 2.0 * a * a - 1.0
+    b1 = 0.0
+    b2 = 0.0
+    for k in range(_ATAN_CHEB.size - 1, 0, -1):  # Clenshaw
+        b1, b2 = 2.0 * u * b1 - b2 + _ATAN_CHEB[k], b1
+    r = a * (u * b1 - b2 + _ATAN_CHEB[0])
+    if ay > ax:
+        r = 0.5 * math.pi - r
+    if ut < 0.0:
+        r = math.pi - r
+    return math.copysign(r, un)
+
+
 #: rows of :func:`blade_loads`' output: the results, then the passes' scratch rows
 LOAD_ROWS = ("p_n", "p_t", "w_n_qs", "w_t_qs", "phi", "aoa")
 _COS, _SIN, _SPEED2, _LIFT, _LOSS, _G_HUB = range(6, 12)
@@ -229,10 +266,10 @@ def blade_loads(v_n, v_t, v_inplane, w_n, w_t, pitch, twist, chord, r, cl, cd, s
     Gives p_n, p_t [N/m], w_n_qs, w_t_qs [m/s], phi, aoa [rad] with
     W_qs = B L (cos phi, sin phi) / (4 pi rho r F |V0 + f_g n (n.W)|).
 
-    The element chain is long and serial (a square root, atan2, the polar, exp and acos of the
-    loss, divisions); it runs as one pass per link over the elements, so that the processor
-    overlaps the elements' library calls and the arithmetic passes vectorise. Each element's
-    arithmetic is the same in the same order as one element at a time: the results are too.
+    The element chain is long and serial (square roots, the inflow angle, the polar, the loss,
+    divisions); it runs as one pass per link over the elements, so that the processor overlaps
+    the elements and the arithmetic passes vectorise. Each element's arithmetic is the same in
+    the same order as one element at a time: the results are too.
     """
     n_el = v_n.shape[0]
     for e in range(n_el):
@@ -246,7 +283,7 @@ def blade_loads(v_n, v_t, v_inplane, w_n, w_t, pitch, twist, chord, r, cl, cd, s
         out[_LIFT, e] = un  # scratch until the lift pass
         out[_LOSS, e] = ut
     for e in range(n_el):
-        phi = math.atan2(out[_LIFT, e], out[_LOSS, e])
+        phi = inflow_angle(out[_LIFT, e], out[_LOSS, e])
         out[4, e] = phi
         out[5, e] = phi - twist[e] - pitch
     for e in range(n_el):

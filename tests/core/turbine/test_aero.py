@@ -133,3 +133,17 @@ def test_prandtl_factor_table_matches_the_closed_form():
     expected = (2.0 / np.pi) * np.arccos(np.exp(-g_tip)) * (1.0 if g_hub >= 25.0 else
                                                              (2.0 / np.pi) * np.arccos(np.exp(-g_hub)))
     assert aero.prandtl_loss(3, r, TIP, HUB, s) == pytest.approx(expected, abs=2e-11)
+
+
+def test_inflow_angle_is_atan2():
+    """The polynomial inflow angle equals libm's atan2 within 1e-14 rad in every octant, at the
+    octants' edges (|un| = |ut|, zeros, signed zeros) and for tiny and huge magnitudes."""
+    rng = np.random.default_rng(7)
+    angles = np.concatenate([rng.uniform(-np.pi, np.pi, 200_000), np.arange(-8, 9) * np.pi / 4])
+    radii = np.concatenate([rng.lognormal(0.0, 3.0, angles.size - 17), np.ones(17)])
+    un, ut = radii * np.sin(angles), radii * np.cos(angles)
+    err = max(abs(aero.inflow_angle(a, b) - math.atan2(a, b)) for a, b in zip(un, ut, strict=True))
+    assert err < 1e-14
+    for a, b in [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0),
+                 (3.0, 3.0), (-3.0, -3.0), (1e-300, 1e300), (1e300, -1e-300)]:
+        assert aero.inflow_angle(a, b) == pytest.approx(math.atan2(a, b), abs=1e-14), (a, b)
