@@ -162,7 +162,7 @@ def _loss_table(n: int, u_max: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(f), np.array(slope)
 
 
-#: Prandtl's factor on u = sqrt(g) up to g = 25, where it is 1 to 1.4e-11 (a cubic Hermite table:
+#: Prandtl's factor on u = sqrt(g) up to g = 25, where it is 1 - 9e-12 (a cubic Hermite table:
 #: its interpolation error is below 1e-11, tests/core/turbine/test_aero.py; the closed form costs
 #: an exp and an acos, a third of an element's time)
 _LOSS_N, _LOSS_U_MAX = 2048, 5.0
@@ -186,7 +186,7 @@ def _prandtl_factor(g):
 def loss_factor(g_tip, g_hub):
     """Prandtl's tip-loss x hub-loss factor F in (0, 1] of the exponents of :func:`loss_exponents`."""
     f = 1.0
-    if g_tip < 25.0:  # beyond, exp(-g) < 1.4e-11 and the factor is 1 to double precision
+    if g_tip < 25.0:  # beyond, exp(-g) < 1.4e-11: the factor is within 9e-12 of 1
         f *= _prandtl_factor(g_tip)
     if g_hub < 25.0:
         f *= _prandtl_factor(g_hub)
