@@ -297,11 +297,10 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
             iz = int(fz)
             wy = fy - iy
             wz = fz - iz
-            # the eight corners' weights, shared by the three components
-            w_y0, w_y1 = (1.0 - wy) * (1.0 - wz), wy * (1.0 - wz)
-            w_y0z, w_y1z = (1.0 - wy) * wz, wy * wz
-            a00, a01, a10, a11 = (1.0 - wx) * w_y0, (1.0 - wx) * w_y0z, (1.0 - wx) * w_y1, (1.0 - wx) * w_y1z
-            b00, b01, b10, b11 = wx * w_y0, wx * w_y0z, wx * w_y1, wx * w_y1z
+            # the eight corners' weights (digits: the y and z offsets), shared by the three components
+            yz00, yz01, yz10, yz11 = (1.0 - wy) * (1.0 - wz), (1.0 - wy) * wz, wy * (1.0 - wz), wy * wz
+            a00, a01, a10, a11 = (1.0 - wx) * yz00, (1.0 - wx) * yz01, (1.0 - wx) * yz10, (1.0 - wx) * yz11
+            b00, b01, b10, b11 = wx * yz00, wx * yz01, wx * yz10, wx * yz11
             vel0 = _corners(nodes, ix, jx, iy, iz, 0, a00, a01, a10, a11, b00, b01, b10, b11)
             vel1 = _corners(nodes, ix, jx, iy, iz, 1, a00, a01, a10, a11, b00, b01, b10, b11)
             vel2 = _corners(nodes, ix, jx, iy, iz, 2, a00, a01, a10, a11, b00, b01, b10, b11)
