@@ -106,6 +106,7 @@ def run_export(args) -> int:
     import numpy as np
 
     from tlac_core.simulation.cases import resolve_case_set
+    from tlac_core.workflow.runs import run_keys
 
     if args.controller not in ("baseline", "tlac"):
         raise ConfigError("--controller", args.controller, "baseline or tlac")
@@ -123,8 +124,8 @@ def run_export(args) -> int:
     store = open_store(args)
     setup = _export_setup(args, store, cases)
     entries = []
-    for c in cases:  # all present before anything is written
-        e = store.get(store.key_for(setup.key_spec(c)))
+    for c, key in zip(cases, run_keys(store, setup, cases), strict=True):  # all present before anything is written
+        e = store.get(key)
         if e is None:
             raise ConfigError("runs", c.label, f"a stored {args.controller} run of this case with setup "
                               f"{setup.digest} (run `tlac simulate` with the same --set and --controller first)")

@@ -168,8 +168,8 @@ class RunSummary:
                 "wall_s": round(self.wall_s, 3), "turbine_s_per_wall_s": round(self.turbine_s_per_wall_s, 1)}
 
 
-def _meta(setup: Setup, case: Case, units: dict) -> tuple[dict, dict]:
-    meta = {"units": units, "case": to_dict(case), "setup": setup.descriptor(), "dlc": case.dlc}
+def _meta(setup: Setup, case: Case, units: dict, spec: dict) -> tuple[dict, dict]:
+    meta = {"units": units, "case": to_dict(case), "setup": spec["setup"], "dlc": case.dlc}
     summary = {
         "kind": "run", "controller": setup.controller_name, "setup": setup.digest, "model": case.model,
         "dlc": case.dlc, "wind_speed": case.wind_speed, "seed": case.seed,
@@ -339,8 +339,10 @@ def _run_batches(items, batches, keys, store, cache, futures, files, done_before
                 raise
         for j, i in enumerate(b):
             setup, case = items[i]
-            meta, summary = _meta(setup, case, units)
-            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=setup.key_spec(case))
+            # the setup's cached descriptor, not copies: put only encodes meta and spec
+            spec = setup.key_spec(case, fresh=False)
+            meta, summary = _meta(setup, case, units, spec)
+            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=spec)
             simulated += case.duration
         done += len(b)
         if progress is not None:

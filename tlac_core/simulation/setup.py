@@ -179,9 +179,11 @@ class Setup:
             if s.batch_key != self.batch_key:
                 raise ConfigError("setups", s.batch_key, f"setups of one batch key ({self.batch_key})")
 
-    def key_spec(self, case: Case) -> dict[str, Any]:
-        """The store-key specification of ``case`` run with this setup."""
-        return {"kind": "run", "case": to_dict(case, edge=False), "setup": self.descriptor()}
+    def key_spec(self, case: Case, *, fresh: bool = True) -> dict[str, Any]:
+        """The store-key specification of ``case`` run with this setup (with ``fresh=False`` its
+        setup part is the cached descriptor itself: read-only, for a caller that only encodes it)."""
+        shared, name, values = self.key_specs([case])
+        return {**(copy.deepcopy(shared) if fresh else shared), name: values[0]}
 
     def key_specs(self, cases: Sequence[Case]) -> tuple[dict[str, Any], str, list[dict[str, Any]]]:
         """The :meth:`key_spec` of each of ``cases`` as (the part they share, the field that
