@@ -86,8 +86,13 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     records = JobRecords(root / "status", max_jobs=settings.max_jobs, timeout_s=settings.job_timeout_s)
     records.sweep()  # marks jobs of a previous server that died with it, drops old records
     manager, celery_app = make_manager(settings, root)
+    # Outside debug, Dash's own check of the callbacks against the layout is left to the tests
+    # (tests/app/test_callbacks.py): with it, Dash builds the page once at start and sends it again
+    # in every page as a 121 kB validation layout that the browser walks before the first callback
+    # (0.2 s of server and 0.3 s of browser time on the way to the first view).
     app = Dash(__name__, title="tlac — TLAC tuning", assets_folder=str(ASSETS), update_title=None,
-               background_callback_manager=manager, serve_locally=True, compress=False)
+               background_callback_manager=manager, serve_locally=True, compress=False,
+               suppress_callback_exceptions=not settings.debug)
     actx = AppContext(svc=svc, records=records, settings=settings, uid=uuid.uuid4().hex)
     app.layout = lambda: layout.shell(actx)
     register_all(app, actx)

@@ -409,6 +409,54 @@ def test_create_app_serving_settings(env):
         assert stat.S_IMODE(d.stat().st_mode) == 0o700, d
 
 
+def _layout_components(root) -> list:
+    return [root, *(c for c in root._traverse() if hasattr(c, "_prop_names"))]
+
+
+def _matches(pattern: dict, component_id) -> bool:
+    wild = (["ALL"], ["MATCH"], ["ALLSMALLER"])
+    return (isinstance(component_id, dict) and component_id.keys() == pattern.keys()
+            and all(v in wild or component_id[k] == v for k, v in pattern.items()))
+
+
+def test_every_callback_names_components_and_properties_of_the_layout(env):
+    """Dash's check of the callbacks against the layout, which the served app leaves out outside
+    debug: every output, input and state names a component of the page (a pattern id: any it
+    matches) and a property that component has; no id twice (Dash's validate_layout)."""
+    from dash import _validate
+    from dash._utils import split_callback_id
+
+    from app.main import create_app
+
+    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file),
+                                 threshold_set=str(env.thr_file), warm_up=False))
+    assert "validation_layout" not in app._config()  # the page does not carry the layout twice
+    page = app.layout()
+    _validate.validate_layout(app.layout, page)
+    components = _layout_components(page)
+    checked = 0
+    for key, cb in app.callback_map.items():
+        outputs = split_callback_id(key)
+        for dep in [*(outputs if isinstance(outputs, list) else [outputs]), *cb["inputs"], *cb["state"]]:
+            raw, prop = dep["id"], dep["property"].split("@")[0]
+            wanted = json.loads(raw) if raw.startswith("{") else raw
+            found = [c for c in components if (_matches(wanted, getattr(c, "id", None)) if isinstance(wanted, dict)
+                                               else getattr(c, "id", None) == wanted)]
+            # a pattern may match none: the components it names come from callbacks (case lists)
+            assert found or isinstance(wanted, dict), f"callback {key[:80]}: no component {raw} in the layout"
+            assert all(prop in c._prop_names for c in found), f"callback {key[:80]}: {raw} has no property {prop}"
+            checked += 1
+    assert checked > 100
+
+
+def test_debug_keeps_dashs_own_callback_check(env):
+    from app.main import create_app
+
+    app = create_app(AppSettings(cache_dir=env.cache, case_set=str(env.set_file),
+                                 threshold_set=str(env.thr_file), warm_up=False, debug=True))
+    assert not app.config.suppress_callback_exceptions and "validation_layout" in app._config()
+
+
 def test_celery_is_optional_and_named_when_missing(tmp_path):
     settings = AppSettings(celery_broker="redis://127.0.0.1:6390/0", warm_up=False)
     assert settings.manager_kind == "celery"
