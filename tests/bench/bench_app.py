@@ -7,7 +7,10 @@ Figures and targets:
   panel, the KPIs, the replay preview and the result strip drawn (the page answers every
   control from then on); ``first_tab_s`` until the first tab's figures are drawn too
   (coherence, error histograms and the 42,000-point estimation time series); median, min and
-  max of three starts. Target < 5 s; issue 13 asks for the first tab within 3 s.
+  max of three starts. Target < 5 s; issue 13 asks for the first tab within 3 s. Beside them, the
+  CPU each side has used by the first tab (both share the machine's cores): ``server_cpu_s``, the
+  server process (user + system), and ``browser_main_s``, the page's main thread (Chromium's
+  TaskDuration, from the DevTools Performance metrics).
 - ``preview_server_ms``: server-side time of the preview callback per slider move of q (thresholds
   and replay on memoised detector statistics), median and max over the moves; ``preview_tbs_ms``
   for a T_BS change (new detector statistics). ``preview_browser_ms``: a q step by keyboard in the
@@ -37,6 +40,8 @@ import tempfile
 import time
 import urllib.request
 from pathlib import Path
+
+import psutil
 
 from tests.support import stop_process_tree
 from tlac_core.paths import default_cache_dir
@@ -191,9 +196,11 @@ def main() -> dict:
         browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
         # 1. start-up to the first usable view (reference set), three starts
         app_store = _clone(ref, tmp / "app")
-        first, tab, http = [], [], []
+        first, tab, http, server_cpu, browser_main = [], [], [], [], []
         for k in range(STARTS):
             page = browser.new_page(viewport={"width": 1500, "height": 1000})
+            cdp = page.context.new_cdp_session(page)
+            cdp.send("Performance.enable")
             proc, url, t0, http_s = _start(app_store, "reference", tmp / f"server{k}.log")
             try:
                 page.goto(url)
@@ -207,6 +214,10 @@ def main() -> dict:
                     _figure_ready(page, figure)
                 tab.append(time.perf_counter() - t0)
                 http.append(http_s)
+                cpu = psutil.Process(proc.pid).cpu_times()
+                server_cpu.append(cpu.user + cpu.system)
+                metrics = {m["name"]: m["value"] for m in cdp.send("Performance.getMetrics")["metrics"]}
+                browser_main.append(metrics["TaskDuration"])
             except BaseException:
                 stop_process_tree(proc)
                 raise
@@ -216,10 +227,13 @@ def main() -> dict:
         out["first_view_s"] = {"median": statistics.median(first), "min": min(first), "max": max(first)}
         out["first_tab_s"] = {"median": statistics.median(tab), "min": min(tab), "max": max(tab)}
         out["server_answers_s"] = {"median": statistics.median(http), "min": min(http), "max": max(http)}
+        out["server_cpu_s"] = statistics.median(server_cpu)
+        out["browser_main_s"] = statistics.median(browser_main)
         print(f"first usable view after `tlac app` (panel, KPIs and replay preview), {STARTS} starts: median "
               f"{statistics.median(first):.2f} s (min {min(first):.2f}, max {max(first):.2f}); the server answered "
               f"after {statistics.median(http):.2f} s; the first tab's figures all drawn after "
-              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s)", flush=True)
+              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s). CPU used by then: "
+              f"server {out['server_cpu_s']:.2f} s, the page's main thread {out['browser_main_s']:.2f} s", flush=True)
         try:
             time.sleep(8.0)  # the server's warm-up of the other tabs is over
             ms, driven = _browser_preview_ms(page)
