@@ -31,9 +31,7 @@ if [ "$extras" = test,dtuwec ]; then
   export TLAC_REQUIRE_DTUWEC=1
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -c constraints.txt hipersim wetb
-# the project's bytecode, as a regular install compiles it: an editable install leaves it to the
-# first import, which cannot keep it where PYTHONDONTWRITEBYTECODE is set (each start then
-# compiles app/ and tlac_core/ again: 0.35 s of `tlac app`'s start)
+# the project's bytecode, as run.sh compiles it
 .venv/bin/python -m compileall -q app tlac_core >/dev/null
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
