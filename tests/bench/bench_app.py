@@ -232,8 +232,9 @@ def main() -> dict:
         print(f"first usable view after `tlac app` (panel, KPIs and replay preview), {STARTS} starts: median "
               f"{statistics.median(first):.2f} s (min {min(first):.2f}, max {max(first):.2f}); the server answered "
               f"after {statistics.median(http):.2f} s; the first tab's figures all drawn after "
-              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s). CPU used by then: "
-              f"server {out['server_cpu_s']:.2f} s, the page's main thread {out['browser_main_s']:.2f} s", flush=True)
+              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s). CPU used by "
+              f"then: server {out['server_cpu_s']:.2f} s, the page's main thread {out['browser_main_s']:.2f} s",
+              flush=True)
         try:
             time.sleep(8.0)  # the server's warm-up of the other tabs is over
             ms, driven = _browser_preview_ms(page)

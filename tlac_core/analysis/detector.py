@@ -1,9 +1,10 @@
 """The TLAC detector's statistics computed offline on stored estimator signals.
 
 The same filters and buffers as the online supervisor (tlac_core.control.tlac): the estimates
-are low-passed by the supervisor's own second-order filter (scipy.signal.lfilter with its
-coefficients, started in steady state), the resultant shear's running mean and std come from
-the offline twin of the online running buffer, both from the start of the run as online.
+are low-passed by the supervisor's own second-order filter (its offline twin
+``Biquad.settled_run``, started in steady state), the resultant shear's running mean and std
+come from the offline twin of the online running buffer, both from the start of the run as
+online.
 """
 
 from __future__ import annotations
@@ -24,13 +25,7 @@ ESTIMATES = ("est_u_eff", "est_delta_v", "est_delta_h")
 
 def lowpass_like_supervisor(x: np.ndarray, cutoff: float, dt: float) -> np.ndarray:
     """The supervisor's low-pass along the last axis, from steady state at the first sample."""
-    from scipy import signal  # deferred: importing scipy.signal costs the app ~0.8 s of start-up
-    f = filters.lowpass2(cutoff, FILTER_DAMPING, dt)
-    b = np.array([f.b0, f.b1, f.b2])
-    a = np.array([1.0, f.a1, f.a2])
-    zi = signal.lfilter_zi(b, a)
-    y, _ = signal.lfilter(b, a, x, axis=-1, zi=zi[None, :] * x[..., :1])
-    return y
+    return filters.lowpass2(cutoff, FILTER_DAMPING, dt).settled_run(x)
 
 
 @dataclass(frozen=True, eq=False)

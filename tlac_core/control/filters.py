@@ -53,6 +53,15 @@ class Biquad:
         self.z2 = self.b2 * x - self.a2 * y
         return y
 
+    def settled_run(self, x: np.ndarray) -> np.ndarray:
+        """Offline twin of ``reset(x[..., 0])`` then one ``step`` per sample, along the last axis
+        of ``x`` (the same arithmetic, compiled); the filter's own state is left as it was."""
+        a = np.asarray(x, float)
+        flat = np.ascontiguousarray(a.reshape(-1, a.shape[-1]))
+        out = np.empty_like(flat)
+        _settled_run(self.b0, self.b1, self.b2, self.a1, self.a2, self.dc_gain, flat, out)
+        return out.reshape(a.shape)
+
     def response(self, frequency: np.ndarray, dt: float) -> np.ndarray:
         """Complex frequency response at ``frequency`` [Hz] for sample interval ``dt`` [s]."""
         z = np.exp(-2j * np.pi * np.asarray(frequency) * dt)
@@ -134,6 +143,21 @@ def _rate_limited(d, step, start, out):  # sequential by nature: compiled
         for k in range(d.shape[1]):
             y += min(max(d[c, k] - y, -step), step)
             out[c, k] = y
+
+
+@numba.njit(cache=True, nogil=True)
+def _settled_run(b0, b1, b2, a1, a2, gain, x, y):  # sequential by nature: compiled
+    for c in range(x.shape[0]):
+        x0 = x[c, 0]
+        y0 = gain * x0
+        z1 = (b1 + b2) * x0 - (a1 + a2) * y0  # Biquad.reset
+        z2 = b2 * x0 - a2 * y0
+        for k in range(x.shape[1]):  # Biquad.step
+            v = x[c, k]
+            out = b0 * v + z1
+            z1 = b1 * v - a1 * out + z2
+            z2 = b2 * v - a2 * out
+            y[c, k] = out
 
 
 class RunningWindow:

@@ -92,8 +92,12 @@ def sweep(store, grid: list[TlacParams], cases, baseline_setup: Setup, *, execut
                      cache_dir=cache_dir, thresholds=thresholds, closed_loop=False, ceiling=False)
     rated = baseline_setup.turbine.generator.rated_power
     prepared, replay_s = [first.prepared], [first.replay.elapsed_s]
+    # the automatic cut-off depends on the threshold runs alone: resolved once for every set
+    auto = None if grid[0].cutoff else first.prepared.cutoff
     for params in grid[1:]:  # the same baseline and threshold runs: loaded once, not per set
-        prep = prepare_tlac(params, baseline_setup, first.threshold_runs)
+        prep = prepare_tlac(params, baseline_setup, first.threshold_runs, cutoff=auto)
+        if auto is None and not params.cutoff:
+            auto = prep.cutoff
         stats = prep.thresholds.statistics if first.threshold_mode == "in-sample" else None
         prepared.append(prep)
         replay_s.append(replay(first.baseline, params, prep.setup.thresholds, prep.cutoff, rated,

@@ -77,3 +77,21 @@ def test_running_windows_per_case_lengths_equal_numpy_over_each_window():
             seg = x[max(0, k - n + 1): k + 1, c]
             assert abs(mean[c] - seg.mean()) <= 1e-14 and abs(std[c] - seg.std()) <= 1e-12, (k, c)
         np.testing.assert_array_equal(w.full, k + 1 >= lengths)
+
+
+def test_settled_run_is_reset_then_step_and_scipys_lfilter_from_steady_state():
+    """The offline twin used by the detector: bit for bit the online filter (reset on the first
+    sample, one step per sample), and scipy's lfilter started in steady state within rounding."""
+    from scipy import signal
+
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((4, 2000)).cumsum(axis=1) + 10.0
+    f = filters.lowpass2(0.08, 0.7, 0.05)
+    y = f.settled_run(x)
+    online = filters.lowpass2(0.08, 0.7, 0.05, 4)
+    online.reset(x[:, 0])
+    assert np.array_equal(y, np.stack([online.step(x[:, k]) for k in range(x.shape[1])], axis=1))
+    b, a = np.array([f.b0, f.b1, f.b2]), np.array([1.0, f.a1, f.a2])
+    expected, _ = signal.lfilter(b, a, x, axis=-1, zi=signal.lfilter_zi(b, a)[None, :] * x[:, :1])
+    np.testing.assert_allclose(y, expected, rtol=0, atol=1e-13 * np.abs(x).max())
+    assert f.settled_run(x[0]).shape == (2000,) and np.array_equal(f.settled_run(x[0]), y[0])

@@ -218,6 +218,45 @@ def test_sweep_grid_sits_on_the_preset(tmp_path):
     assert all(p.ub_factor == 1.5 for p in load_grid(f))  # without a preset: the defaults
 
 
+def test_a_sweep_resolves_the_automatic_cut_off_once_and_keeps_explicit_ones(monkeypatch):
+    """The automatic cut-off depends on the threshold runs alone: a sweep resolves it once for all
+    the sets that ask for it, and a set with a cut-off of its own keeps it (the first set's too)."""
+    from types import SimpleNamespace
+
+    import tlac_core.analysis.replay as replay_module
+    from tlac_core.simulation import runner
+    from tlac_core.workflow import runs as runs_module
+    from tlac_core.workflow import sweep as sweep_module
+
+    auto = []
+
+    def prepare(params, setup, runs, cutoff=None, statistics=None):
+        if not (params.cutoff or cutoff):
+            auto.append(params)  # here the real one computes the coherence of the threshold runs
+        f = params.cutoff or cutoff or 0.111
+        return SimpleNamespace(cutoff=f, setup=SimpleNamespace(digest=f"set-{f}", thresholds=None),
+                               thresholds=SimpleNamespace(statistics=None))
+
+    def run_tlac(store, params, cases, setup, **kw):
+        return SimpleNamespace(prepared=prepare(params, setup, None), threshold_runs=None, baseline=None,
+                               replay=SimpleNamespace(elapsed_s=0.0), threshold_mode="held-out",
+                               threshold_seeds=(), evaluation_seeds=())
+
+    for name, stub in (("run_tlac", run_tlac), ("prepare_tlac", prepare), ("tlac_report", lambda *a, **k: {}),
+                       ("report_row", lambda rep: {}), ("tradeoff_table", lambda rows: pd.DataFrame(rows))):
+        monkeypatch.setattr(sweep_module, name, stub)
+    monkeypatch.setattr(replay_module, "replay", lambda *a, **k: SimpleNamespace(elapsed_s=0.0))
+    monkeypatch.setattr(runner, "run_case_sets", lambda *a, **k: None)
+    monkeypatch.setattr(runs_module, "load_runs", lambda *a, **k: None)
+    for cutoffs, expected, n_auto in (((None, 0.2, None, None), [0.111, 0.2, 0.111, 0.111], 1),
+                                      ((0.2, None, None), [0.2, 0.111, 0.111], 1),
+                                      ((0.2, 0.3), [0.2, 0.3], 0)):
+        auto.clear()
+        grid = [TlacParams(cutoff=c) for c in cutoffs]
+        table = sweep_module.sweep(None, grid, [], default_setup(), ceiling=False)
+        assert list(table["cutoff_hz"]) == expected and len(auto) == n_auto, cutoffs
+
+
 def test_report_options_reject_bad_input(capsys, tmp_path):
     from tlac_core.cli import main
 
