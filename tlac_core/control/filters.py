@@ -57,6 +57,8 @@ class Biquad:
         """Offline twin of ``reset(x[..., 0])`` then one ``step`` per sample, along the last axis
         of ``x`` (the same arithmetic, compiled); the filter's own state is left as it was."""
         a = np.asarray(x, float)
+        if a.size == 0:
+            return a.copy()
         flat = np.ascontiguousarray(a.reshape(-1, a.shape[-1]))
         out = np.empty_like(flat)
         _settled_run(self.b0, self.b1, self.b2, self.a1, self.a2, self.dc_gain, flat, out)

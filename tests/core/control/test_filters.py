@@ -95,3 +95,4 @@ def test_settled_run_is_reset_then_step_and_scipys_lfilter_from_steady_state():
     expected, _ = signal.lfilter(b, a, x, axis=-1, zi=signal.lfilter_zi(b, a)[None, :] * x[:, :1])
     np.testing.assert_allclose(y, expected, rtol=0, atol=1e-13 * np.abs(x).max())
     assert f.settled_run(x[0]).shape == (2000,) and np.array_equal(f.settled_run(x[0]), y[0])
+    assert f.settled_run(np.empty((3, 0))).shape == (3, 0)  # nothing to filter, nothing read
