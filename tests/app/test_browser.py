@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from playwright.sync_api import Page, expect
+from plotly.offline import get_plotlyjs_version
 
 from app import ids
 from app.figures.common import export_name
@@ -55,6 +56,9 @@ _HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "
              "|| (typeof v.bdata === 'string' && v.bdata.length > 0)); "
              "return g.data.some(t => ['x', 'y', 'values', 'z'].some(k => n(t[k])) "
              "|| (t.cells && t.cells.values && t.cells.values.length > 0 && n(t.cells.values[0]))); }")
+#: true when the page's plotly.js knows every trace's type (an unregistered type, say one missing
+#: from assets/vendor/plotly-tlac.min.js, is kept in _fullData as an invisible scatter, silently)
+_TYPES_KNOWN = "(g) => g._fullData.every(f => f.type === (g.data[f.index].type || 'scatter'))"
 
 
 def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = True) -> None:
@@ -69,6 +73,8 @@ def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = 
     if data:
         has = page.evaluate(f"() => ({_HAS_DATA})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
         assert has, f"{figure} has no data: {caption}"
+    known = page.evaluate(f"() => ({_TYPES_KNOWN})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
+    assert known, f"{figure} has a trace type the page's plotly.js does not know"
 
 
 @pytest.fixture
@@ -124,8 +130,14 @@ def _q_key_moves_the_replay(page: Page, key: str) -> None:
 
 
 def test_every_view_renders_without_console_errors(page: Page, live_app, errors):
+    requested: list[str] = []
+    page.on("request", lambda r: requested.append(r.url))
     t0 = time.time()
     _open(page, live_app.url)
+    # the page's plotly.js is the app's partial bundle, of the version plotly writes figures for
+    assert page.evaluate("window.Plotly.version") == get_plotlyjs_version()
+    assert [u for u in requested if "plotly-tlac.min.js" in u]
+    assert not [u for u in requested if "plotly.min.js" in u and "plotly-tlac" not in u]
     assert time.time() - t0 < 30
     for view, figures in ids.VIEWS.items():
         page.click(f"#tab-{view}")
