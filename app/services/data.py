@@ -32,7 +32,6 @@ from app.services.history import HistoryMixin
 from app.services.imported import ImportedMixin
 from app.services.memo import Memo
 from app.services.params import params_key
-from tlac_core.analysis.coherence import estimation_coherence
 from tlac_core.analysis.detector import detector_statistics
 from tlac_core.analysis.energy import aep_loss, derating_events, energy_loss
 from tlac_core.analysis.estimation_error import estimation_errors
@@ -50,6 +49,7 @@ from tlac_core.store import Store
 from tlac_core.workflow.evaluation import THRESHOLD_MODES, check_disjoint, held_out_cases, seeds_of, setup_covering
 from tlac_core.workflow.reports import tlac_report
 from tlac_core.workflow.runs import ensure_runs, load_runs, run_keys
+from tlac_core.workflow.set_coherence import stored_coherence
 from tlac_core.workflow.tlac import auto_cutoff, prepare_tlac, run_tlac
 
 __all__ = ["Services", "Preview", "ClosedLoop", "ExceedanceView", "EnergyView", "BaselineMissing",
@@ -231,10 +231,12 @@ class Services(HistoryMixin, ImportedMixin):
         """How many baseline runs of the held-out threshold set the store lacks."""
         return self._missing_threshold()
 
-    def _missing_threshold(self) -> int:
-        keys = self._setup_keys.get(("thr", self.threshold_setup.digest),
+    def _threshold_keys(self) -> list[str]:
+        return self._setup_keys.get(("thr", self.threshold_setup.digest),
                                     lambda: run_keys(self.store, self.threshold_setup, self.threshold_cases))
-        return sum(not self.store.contains(k) for k in keys)
+
+    def _missing_threshold(self) -> int:
+        return sum(not self.store.contains(k) for k in self._threshold_keys())
 
     def baseline_status(self) -> tuple[int, int]:
         """(missing, total) baseline runs of the first-use build: the case set's and the held-out
@@ -299,7 +301,10 @@ class Services(HistoryMixin, ImportedMixin):
     # ------------------------------------------------------------------ estimation, separation
     def coherence(self):
         """Estimate/actual coherence of the baseline runs (CoherenceResult)."""
-        return self._one.get("coherence", lambda: estimation_coherence(self.baseline()))
+        return self._one.get("coherence", lambda: self._stored_coherence(self._keys(self.setup), self.baseline()))
+
+    def _stored_coherence(self, keys: list[str], runs):
+        return stored_coherence(self.store.root, keys, runs, write=self.store.writable)
 
     def estimation_errors(self):
         """Estimation error statistics per channel (dict of EstimationError)."""
@@ -313,7 +318,13 @@ class Services(HistoryMixin, ImportedMixin):
         """Cut-off where the coherence of the shears falls to 0.5 [Hz], on the runs the
         thresholds of ``mode`` come from (as run_tlac resolves it)."""
         m = _mode(mode)
-        return self._one.get(("cutoff", m), lambda: auto_cutoff(self._source(m)))
+
+        def compute() -> float:
+            if m == "held-out":
+                return auto_cutoff(self._source(m), self._stored_coherence(self._threshold_keys(),
+                                                                           self.threshold_baseline()))
+            return auto_cutoff(self._source(m), self.coherence())
+        return self._one.get(("cutoff", m), compute)
 
     # ------------------------------------------------------------------ the replay preview
     def cutoff_of(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 
-from tlac_core.analysis.coherence import estimation_coherence
+from tlac_core.analysis.coherence import CoherenceResult, estimation_coherence
 from tlac_core.analysis.runs import RunData
 from tlac_core.analysis.thresholds import ThresholdResult, compute_thresholds
 from tlac_core.control.tlac import TlacParams
@@ -19,10 +19,11 @@ __all__ = ["auto_cutoff", "FALLBACK_CUTOFF", "prepare_tlac", "PreparedTlac", "Tl
 FALLBACK_CUTOFF = 0.08
 
 
-def auto_cutoff(baseline: RunData) -> float:
+def auto_cutoff(baseline: RunData, coherence: CoherenceResult | None = None) -> float:
     """The frequency where the estimate/actual coherence of the shears falls to 0.5: the mean of
-    the delta_v and delta_h crossings (the statistics are built from both), else the fallback."""
-    coh = estimation_coherence(baseline)
+    the delta_v and delta_h crossings (the statistics are built from both), else the fallback.
+    ``coherence``: the coherence of ``baseline`` when the caller has it (e.g. stored_coherence)."""
+    coh = coherence if coherence is not None else estimation_coherence(baseline)
     values = [coh.crossing[k] for k in ("delta_v", "delta_h") if coh.crossing.get(k) is not None]
     return float(sum(values) / len(values)) if values else FALLBACK_CUTOFF
 
@@ -91,7 +92,8 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
         seeds_of,
         setup_covering,
     )
-    from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases
+    from tlac_core.workflow.runs import ensure_runs, load_runs, missing_cases, run_keys
+    from tlac_core.workflow.set_coherence import stored_coherence
 
     if thresholds not in THRESHOLD_MODES:
         raise ConfigError("thresholds", thresholds, "one of " + ", ".join(THRESHOLD_MODES))
@@ -138,7 +140,13 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
         thr_runs, _ = run(thr_setup, "threshold_baseline", todo["threshold"], thr_cases)
     baseline, base_summary = run(baseline_setup, "baseline", todo["baseline"], cases)
     source = thr_runs if thr_runs is not None else baseline
-    prepared = prepare_tlac(params, baseline_setup, source)
+    cutoff = None
+    if not params.cutoff:  # the coherence of the source set is kept in the store beside its snapshot
+        src_setup, src_cases = (thr_setup, thr_cases) if thr_runs is not None else (baseline_setup, cases)
+        coh = stored_coherence(getattr(store, "root", None), run_keys(store, src_setup, src_cases), source,
+                               write=getattr(store, "writable", True))
+        cutoff = auto_cutoff(source, coh)
+    prepared = prepare_tlac(params, baseline_setup, source, cutoff=cutoff)
     # the replay is on the evaluated baseline: its own detector statistics (not the threshold set's)
     stats = prepared.thresholds.statistics if thr_runs is None else None
     rep = replay(baseline, params, prepared.setup.thresholds, prepared.cutoff,
