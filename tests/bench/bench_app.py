@@ -7,7 +7,9 @@ Figures and targets:
   panel, the KPIs, the replay preview and the result strip drawn (the page answers every
   control from then on); ``first_tab_s`` until the first tab's figures are drawn too
   (coherence, error histograms and the 42,000-point estimation time series); median, min and
-  max of three starts. Target < 5 s; issue 13 asks for the first tab within 3 s. Beside them, the
+  max of four starts on a store that has the sets' snapshots and coherence (derived data that
+  the first start after a store got new runs builds: that start is printed on its own, as
+  ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab within 3 s. Beside them, the
   CPU each side has used by the first tab (both share the machine's cores): ``server_cpu_s``, the
   server process (user + system), and ``browser_main_s``, the page's main thread (Chromium's
   TaskDuration, from the DevTools Performance metrics).
@@ -55,7 +57,7 @@ FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-
          "--disable-component-update", "--disable-sync", "--no-first-run"]
 TLAC = [str(Path(sys.executable).with_name("tlac"))] if Path(sys.executable).with_name("tlac").exists() else [
     sys.executable, "-m", "tlac_core.cli"]
-STARTS = 3  # app starts for the first-view figure (the machine's speed varies from run to run)
+STARTS = 5  # app starts: the first builds the store's derived data, the median is of the other four
 BENCH_P_LIM = 0.75  # a parameter set the store does not hold yet (fresh store copies anyway)
 P_LIM_INPUT = "[id='{\"name\":\"p_lim\",\"type\":\"param\"}']"
 Q_THUMB = "[id='{\"name\":\"quantile\",\"type\":\"param\"}'] [role=slider]"
@@ -224,17 +226,23 @@ def main() -> dict:
             if k < STARTS - 1:
                 page.close()
                 stop_process_tree(proc)
+        # start 0 finds a store without the sets' snapshots and coherence (derived data, built by the
+        # first start and read by every start after it): reported on its own, the rest are the figure
+        out["cold_start_s"] = {"first_view": first[0], "first_tab": tab[0], "server_answers": http[0]}
+        first, tab, http, server_cpu, browser_main = first[1:], tab[1:], http[1:], server_cpu[1:], browser_main[1:]
         out["first_view_s"] = {"median": statistics.median(first), "min": min(first), "max": max(first)}
         out["first_tab_s"] = {"median": statistics.median(tab), "min": min(tab), "max": max(tab)}
         out["server_answers_s"] = {"median": statistics.median(http), "min": min(http), "max": max(http)}
         out["server_cpu_s"] = statistics.median(server_cpu)
         out["browser_main_s"] = statistics.median(browser_main)
-        print(f"first usable view after `tlac app` (panel, KPIs and replay preview), {STARTS} starts: median "
-              f"{statistics.median(first):.2f} s (min {min(first):.2f}, max {max(first):.2f}); the server answered "
-              f"after {statistics.median(http):.2f} s; the first tab's figures all drawn after "
-              f"{statistics.median(tab):.2f} s; target < 5 s (issue 13: the first tab drawn within 3 s). CPU used by "
-              f"then: server {out['server_cpu_s']:.2f} s, the page's main thread {out['browser_main_s']:.2f} s",
-              flush=True)
+        print(f"first usable view after `tlac app` (panel, KPIs and replay preview), {STARTS - 1} starts on a store "
+              f"that has its snapshots: median {statistics.median(first):.2f} s (min {min(first):.2f}, max "
+              f"{max(first):.2f}); the server answered after {statistics.median(http):.2f} s; the first tab's "
+              f"figures all drawn after {statistics.median(tab):.2f} s (min {min(tab):.2f}, max {max(tab):.2f}); "
+              f"target < 5 s (issue 13: the first tab drawn within 3 s). CPU used by then: server "
+              f"{out['server_cpu_s']:.2f} s, the page's main thread {out['browser_main_s']:.2f} s. The first start, "
+              f"which built the snapshots: first view {out['cold_start_s']['first_view']:.2f} s, first tab "
+              f"{out['cold_start_s']['first_tab']:.2f} s", flush=True)
         try:
             time.sleep(8.0)  # the server's warm-up of the other tabs is over
             ms, driven = _browser_preview_ms(page)
