@@ -42,6 +42,16 @@ def tables_dir(cache_dir: Path) -> Path:
     return cache_dir / "tables"
 
 
+def release_written(fd: int) -> None:
+    """Let the kernel drop the pages of a file just written and fsynced from its page cache
+    (``POSIX_FADV_DONTNEED``; nothing where the OS lacks it). A written result or cache file is
+    read later, if at all, and on a virtual machine whose memory the host backs on first touch
+    (this project's), filling the cache with fresh pages was most of a write's CPU: 23 ms for a
+    run's 2.2 MB payload, 0.9 ms with the released pages reused (``tests/bench/run.py store``)."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.posix_fadvise(fd, 0, 0, os.POSIX_FADV_DONTNEED)
+
+
 def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> None:
     """Write a cache file: ``write(fh)`` into a temporary file in the same directory, flush,
     fsync, rename over ``path``, fsync the directory. A killed writer leaves no partial file;
@@ -53,6 +63,7 @@ def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> None:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
+            release_written(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

@@ -7,6 +7,8 @@ import os
 import shutil
 from pathlib import Path
 
+from tlac_core.paths import release_written
+
 __all__ = ["write_file", "fsync_dir", "atomic_write", "remove_tree", "read_limited", "FILE_MODE"]
 
 FILE_MODE = 0o600
@@ -23,6 +25,7 @@ def write_file(path: Path, data: bytes) -> None:
             n = os.write(fd, view)
             view = view[n:]
         os.fsync(fd)
+        release_written(fd)
     finally:
         os.close(fd)
 

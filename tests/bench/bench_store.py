@@ -1,0 +1,59 @@
+"""Storing runs: ``Store.put`` of a run's payload (40 channels x 7,001 samples, 2.2 MB), with the
+written pages released from the page cache after their fsync (``tlac_core.paths.release_written``,
+the store's way) and kept there (the previous way), alternated in rounds on fresh files.
+
+Figures: CPU and wall time per put, each way, and the ratio. A sweep of 16 sets stores 576 such
+runs in the parent process while the workers use both cores.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+
+from tlac_core.store import Store, fsutil
+from tlac_core.store.keys import key_for
+
+PUTS = 40  #: runs per round and way
+ROUNDS = 3
+
+
+def _payload() -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(1)
+    arrays = {f"channel_{i}": rng.standard_normal(7001) for i in range(39)}
+    arrays["time"] = np.arange(7001) * 0.1
+    return arrays
+
+
+def _round(root: Path, tag: str, arrays) -> tuple[float, float]:
+    store = Store(root)
+    keys = [key_for({"bench": tag, "i": i}) for i in range(PUTS)]
+    cpu, wall = time.process_time(), time.perf_counter()
+    for key in keys:
+        store.put(key, arrays, summary={"kind": "run"})
+    return (time.process_time() - cpu) / PUTS, (time.perf_counter() - wall) / PUTS
+
+
+def main() -> dict:
+    arrays = _payload()
+    figures: dict[str, list] = {"released": [], "kept": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(ROUNDS):
+            figures["released"].append(_round(Path(tmp) / f"released{r}", f"r{r}", arrays))
+            with mock.patch.object(fsutil, "release_written", lambda fd: None):
+                figures["kept"].append(_round(Path(tmp) / f"kept{r}", f"k{r}", arrays))
+    out = {}
+    for way, rows in figures.items():
+        out[f"{way}_cpu_ms"] = 1e3 * statistics.median(c for c, _ in rows)
+        out[f"{way}_wall_ms"] = 1e3 * statistics.median(w for _, w in rows)
+    out["kept_over_released_cpu"] = out["kept_cpu_ms"] / out["released_cpu_ms"]
+    print(f"Store.put of a 2.2 MB run, median of {ROUNDS} rounds of {PUTS}: pages released after fsync "
+          f"{out['released_cpu_ms']:.1f} ms CPU ({out['released_wall_ms']:.1f} ms wall), kept in the page cache "
+          f"{out['kept_cpu_ms']:.1f} ms CPU ({out['kept_wall_ms']:.1f} ms wall): {out['kept_over_released_cpu']:.1f}x",
+          flush=True)
+    return out
