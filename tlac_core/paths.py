@@ -42,6 +42,16 @@ def tables_dir(cache_dir: Path) -> Path:
     return cache_dir / "tables"
 
 
+def least_recent(directory: Path, pattern: str, keep: int) -> list[Path]:
+    """The files of ``directory`` matching ``pattern`` past the ``keep`` most recently modified
+    (a cache's use touches its file), to remove; none when the directory cannot be read."""
+    try:
+        files = sorted(directory.glob(pattern), key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return []
+    return files[keep:]
+
+
 def release_written(fd: int) -> None:
     """Let the kernel drop the pages of a file just written and fsynced from its page cache
     (``POSIX_FADV_DONTNEED``; nothing where the OS lacks it). A written result or cache file is

@@ -28,7 +28,7 @@ import numpy as np
 
 from tlac_core.analysis.coherence import DEFAULT_PAIRS, CoherenceResult, estimation_coherence
 from tlac_core.analysis.runs import RunData
-from tlac_core.paths import write_atomically
+from tlac_core.paths import least_recent, write_atomically
 
 __all__ = ["stored_coherence", "coherence_path", "FORMAT"]
 
@@ -118,9 +118,5 @@ def _load(path: Path, runs: RunData, pairs, nperseg: int, level: float) -> Coher
 
 def _prune(directory: Path) -> None:
     """Remove all but the :data:`MAX_FILES` most recently used coherence files."""
-    try:
-        files = sorted(directory.glob("coherence-*.npz"), key=lambda p: p.stat().st_mtime, reverse=True)
-    except OSError:
-        return
-    for old in files[MAX_FILES:]:
+    for old in least_recent(directory, "coherence-*.npz", MAX_FILES):
         old.unlink(missing_ok=True)

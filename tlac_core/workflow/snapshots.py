@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from tlac_core.analysis.runs import CASE_COLUMNS, RunData
-from tlac_core.paths import write_atomically
+from tlac_core.paths import least_recent, write_atomically
 
 __all__ = ["snapshot_path", "load_snapshot", "save_snapshot", "FORMAT"]
 
@@ -102,10 +102,6 @@ def save_snapshot(root: str | os.PathLike, keys: Sequence[str], data: RunData) -
 
 def _prune(directory: Path) -> None:
     """Remove all but the :data:`MAX_SNAPSHOTS` most recently used snapshots."""
-    try:
-        arrays = sorted(directory.glob("*.npy"), key=lambda p: p.stat().st_mtime, reverse=True)
-    except OSError:
-        return
-    for old in arrays[MAX_SNAPSHOTS:]:
+    for old in least_recent(directory, "*.npy", MAX_SNAPSHOTS):
         for p in (old, old.with_suffix(".json")):
             p.unlink(missing_ok=True)

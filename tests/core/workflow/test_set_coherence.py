@@ -77,3 +77,19 @@ def test_without_write_or_root_nothing_is_written(tmp_path):
     stored_coherence(tmp_path, KEYS, runs, nperseg=512, write=False)
     stored_coherence(None, KEYS, runs, nperseg=512)
     assert not (tmp_path / "snapshots").exists()
+
+
+def test_only_the_most_recently_used_coherence_files_are_kept(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setattr(set_coherence, "MAX_FILES", 2)
+    runs, sets = _runs(), [[f"{i:064x}", f"{i + 10:064x}", f"{i + 20:064x}"] for i in range(3)]
+    paths = []
+    for age, keys in zip((300, 200), sets[:2], strict=True):
+        coh = stored_coherence(tmp_path, keys, runs, nperseg=512)
+        paths.append(coherence_path(tmp_path, keys, 512, coh.pairs, 0.5))
+        os.utime(paths[-1], (paths[-1].stat().st_mtime - age,) * 2)
+    stored_coherence(tmp_path, sets[0], runs, nperseg=512)  # read: the first is now the most recent
+    coh = stored_coherence(tmp_path, sets[2], runs, nperseg=512)
+    paths.append(coherence_path(tmp_path, sets[2], 512, coh.pairs, 0.5))
+    assert [p.exists() for p in paths] == [True, False, True]
