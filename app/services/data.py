@@ -32,7 +32,7 @@ from app.services.history import HistoryMixin
 from app.services.imported import ImportedMixin
 from app.services.memo import Memo
 from app.services.params import params_key
-from tlac_core.analysis.detector import detector_statistics
+from tlac_core.analysis.detector import detector_statistics, filtered_estimates
 from tlac_core.analysis.energy import aep_loss, derating_events, energy_loss
 from tlac_core.analysis.estimation_error import estimation_errors
 from tlac_core.analysis.exceedance import compare, exceedance, extremes
@@ -170,6 +170,7 @@ class Services(HistoryMixin, ImportedMixin):
         self.n_boot = int(n_boot)
         self._one = Memo(16)  # singletons: baseline, estimation, separation, cutoff, curves
         self._stats = Memo(8)  # detector statistics: (n_cases, n_t) arrays, a few MB each
+        self._filtered = Memo(4)  # low-passed estimates: (3, n_cases, n_t), 6-10 MB each
         self._thresholds = Memo(32)
         self._preview = Memo(64)
         self._prepared = Memo(64)
@@ -333,9 +334,11 @@ class Services(HistoryMixin, ImportedMixin):
     def detector_statistics(self, cutoff: float, t_bs: float, t_bl: float, runs: str = "baseline"):
         """Detector statistics of the evaluated baseline (``runs`` "baseline") or of the threshold
         set (``"threshold"``), memoised per cut-off and buffer lengths."""
-        key = (runs, round(cutoff, 12), t_bs, t_bl)
         data = self.threshold_baseline if runs == "threshold" else self.baseline
-        return self._stats.get(key, lambda: detector_statistics(data(), cutoff, t_bs, t_bl))
+        # the low-passed estimates depend on the cut-off alone: a buffer-length move reuses them
+        filtered = self._filtered.get((runs, round(cutoff, 12)), lambda: filtered_estimates(data(), cutoff))
+        return self._stats.get((runs, round(cutoff, 12), t_bs, t_bl),
+                               lambda: detector_statistics(data(), cutoff, t_bs, t_bl, filtered=filtered))
 
     def _source_statistics(self, params: TlacParams, mode: str):
         f_c = self.cutoff_of(params, mode)

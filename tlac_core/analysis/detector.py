@@ -18,7 +18,7 @@ from tlac_core.control import filters
 from tlac_core.control.tlac import FILTER_DAMPING
 from tlac_core.schema import ConfigError
 
-__all__ = ["DetectorStatistics", "detector_statistics", "lowpass_like_supervisor"]
+__all__ = ["DetectorStatistics", "detector_statistics", "filtered_estimates", "lowpass_like_supervisor"]
 
 ESTIMATES = ("est_u_eff", "est_delta_v", "est_delta_h")
 
@@ -43,17 +43,32 @@ class DetectorStatistics:
     long_ready: np.ndarray
 
 
-def detector_statistics(runs: RunData, cutoff: float, t_bs: float, t_bl: float) -> DetectorStatistics:
-    """Statistics of the supervisor on the stored estimates of ``runs`` (cut-off [Hz], buffer
-    lengths [s])."""
+def filtered_estimates(runs: RunData, cutoff: float) -> np.ndarray:
+    """The estimates of ``runs`` low-passed as the supervisor does at ``cutoff`` [Hz]: (3, n_cases,
+    n_t) for est_u_eff [m/s], est_delta_v and est_delta_h [1/s]. They depend on the cut-off alone,
+    so parameter sets that share it can share them (``detector_statistics(..., filtered=)``)."""
     missing = [k for k in ESTIMATES if not runs.has(k)]
     if missing:
         raise ConfigError("runs", missing, "runs with the estimator's channels (est_u_eff, est_delta_v, est_delta_h)")
     dt = runs.dt
     if not 0 < cutoff < 0.5 / dt:
         raise ConfigError("cutoff", cutoff, f"0 < cutoff < {0.5 / dt:g} Hz (Nyquist of the stored signals)")
-    u_f, dv, dh = (lowpass_like_supervisor(np.asarray(runs[k], float), cutoff, dt) for k in ESTIMATES)
+    return lowpass_like_supervisor(np.stack([np.asarray(runs[k], float) for k in ESTIMATES]), cutoff, dt)
+
+
+def detector_statistics(runs: RunData, cutoff: float, t_bs: float, t_bl: float,
+                        filtered: np.ndarray | None = None) -> DetectorStatistics:
+    """Statistics of the supervisor on the stored estimates of ``runs`` (cut-off [Hz], buffer
+    lengths [s]); ``filtered``: :func:`filtered_estimates` of the same runs and cut-off, when
+    already computed."""
+    if filtered is None:
+        filtered = filtered_estimates(runs, cutoff)
+    shape = (len(ESTIMATES), runs.n_cases, runs.time.size)
+    if np.shape(filtered) != shape:
+        raise ConfigError("filtered", np.shape(filtered), f"the filtered estimates of these runs, shape {shape}")
+    u_f, dv, dh = filtered
     delta = np.hypot(dv, dh)
+    dt = runs.dt
     n_s, n_l = max(1, round(t_bs / dt)), max(1, round(t_bl / dt))
     mean, std = filters.window_statistics(delta, n_s)
     l_mean, l_std = filters.window_statistics(delta, n_l)

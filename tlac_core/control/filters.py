@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 __all__ = [
@@ -55,14 +54,23 @@ class Biquad:
 
     def settled_run(self, x: np.ndarray) -> np.ndarray:
         """Offline twin of ``reset(x[..., 0])`` then one ``step`` per sample, along the last axis
-        of ``x`` (the same arithmetic, compiled); the filter's own state is left as it was."""
+        of ``x``: the same arithmetic, stepped along time for all rows at once (so bit-identical
+        to the online filter); the filter's own state is left as it was."""
         a = np.asarray(x, float)
         if a.size == 0:
             return a.copy()
-        flat = np.ascontiguousarray(a.reshape(-1, a.shape[-1]))
-        out = np.empty_like(flat)
-        _settled_run(self.b0, self.b1, self.b2, self.a1, self.a2, self.dc_gain, flat, out)
-        return out.reshape(a.shape)
+        rows = np.ascontiguousarray(a.reshape(-1, a.shape[-1]).T)  # (n_t, rows): one step is one row
+        out = np.empty_like(rows)
+        b0, b1, b2, a1, a2 = self.b0, self.b1, self.b2, self.a1, self.a2
+        x0 = rows[0]
+        y0 = self.dc_gain * x0
+        z1 = (b1 + b2) * x0 - (a1 + a2) * y0  # reset
+        z2 = b2 * x0 - a2 * y0
+        for v, y in zip(rows, out, strict=True):  # step
+            np.add(b0 * v, z1, out=y)
+            z1 = b1 * v - a1 * y + z2
+            z2 = b2 * v - a2 * y
+        return out.T.reshape(a.shape)
 
     def response(self, frequency: np.ndarray, dt: float) -> np.ndarray:
         """Complex frequency response at ``frequency`` [Hz] for sample interval ``dt`` [s]."""
@@ -131,35 +139,16 @@ class RateLimiter:
 
 def rate_limited(demand: np.ndarray, max_step: float, start: float = 1.0) -> np.ndarray:
     """Offline twin of :class:`RateLimiter` along the last axis of ``demand`` (n, n_t): each
-    sample moves at most ``max_step`` from the previous output, starting from ``start``."""
-    d = np.ascontiguousarray(np.atleast_2d(np.asarray(demand, float)))
+    sample moves at most ``max_step`` from the previous output, starting from ``start`` (stepped
+    along time for all rows at once)."""
+    d = np.ascontiguousarray(np.atleast_2d(np.asarray(demand, float)).T)  # (n_t, n)
     out = np.empty_like(d)
-    _rate_limited(d, float(max_step), float(start), out)
-    return out.reshape(np.shape(demand))
-
-
-@numba.njit(cache=True, nogil=True)
-def _rate_limited(d, step, start, out):  # sequential by nature: compiled
-    for c in range(d.shape[0]):
-        y = start
-        for k in range(d.shape[1]):
-            y += min(max(d[c, k] - y, -step), step)
-            out[c, k] = y
-
-
-@numba.njit(cache=True, nogil=True)
-def _settled_run(b0, b1, b2, a1, a2, gain, x, y):  # sequential by nature: compiled
-    for c in range(x.shape[0]):
-        x0 = x[c, 0]
-        y0 = gain * x0
-        z1 = (b1 + b2) * x0 - (a1 + a2) * y0  # Biquad.reset
-        z2 = b2 * x0 - a2 * y0
-        for k in range(x.shape[1]):  # Biquad.step
-            v = x[c, k]
-            out = b0 * v + z1
-            z1 = b1 * v - a1 * out + z2
-            z2 = b2 * v - a2 * out
-            y[c, k] = out
+    y = np.full(d.shape[1], float(start))
+    lo, hi = np.full_like(y, -float(max_step)), np.full_like(y, float(max_step))
+    for dk, yk in zip(d, out, strict=True):  # RateLimiter.step: y + clip(x - y, -step, step)
+        y = y + np.minimum(np.maximum(dk - y, lo), hi)
+        yk[:] = y
+    return out.T.reshape(np.shape(demand))
 
 
 class RunningWindow:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from tlac_core.analysis.detector import detector_statistics, filtered_estimates
 from tlac_core.analysis.sweep import tradeoff_table
 from tlac_core.control.tlac import TlacParams
 from tlac_core.schema import ConfigError, field_specs, from_dict, to_dict
@@ -94,11 +95,24 @@ def sweep(store, grid: list[TlacParams], cases, baseline_setup: Setup, *, execut
     prepared, replay_s = [first.prepared], [first.replay.elapsed_s]
     # the automatic cut-off depends on the threshold runs alone: resolved once for every set
     auto = None if grid[0].cutoff else first.prepared.cutoff
+    filtered: dict = {}  # {id(runs): low-passed estimates} of the last cut-off: sets that share it share them
+
+    def statistics(runs, f_c, params):
+        if filtered.get("cutoff") != f_c:
+            filtered.clear()
+            filtered["cutoff"] = f_c
+        if id(runs) not in filtered:
+            filtered[id(runs)] = filtered_estimates(runs, f_c)
+        return detector_statistics(runs, f_c, params.t_bs, params.t_bl, filtered=filtered[id(runs)])
+
     for params in grid[1:]:  # the same baseline and threshold runs: loaded once, not per set
-        prep = prepare_tlac(params, baseline_setup, first.threshold_runs, cutoff=auto)
+        f_c = params.cutoff or auto
+        prep = prepare_tlac(params, baseline_setup, first.threshold_runs, cutoff=auto,
+                            statistics=None if f_c is None else statistics(first.threshold_runs, f_c, params))
         if auto is None and not params.cutoff:
             auto = prep.cutoff
-        stats = prep.thresholds.statistics if first.threshold_mode == "in-sample" else None
+        stats = (prep.thresholds.statistics if first.threshold_mode == "in-sample"
+                 else statistics(first.baseline, prep.cutoff, params))
         prepared.append(prep)
         replay_s.append(replay(first.baseline, params, prep.setup.thresholds, prep.cutoff, rated,
                                statistics=stats).elapsed_s)

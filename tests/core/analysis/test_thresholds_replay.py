@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tlac_core.analysis.detector import detector_statistics
+from tlac_core.analysis.detector import detector_statistics, filtered_estimates
 from tlac_core.analysis.energy import wind_speed_bins
 from tlac_core.analysis.replay import replay
 from tlac_core.analysis.runs import RunData
@@ -77,6 +77,23 @@ def test_detector_filter_starts_in_steady_state():
     st = detector_statistics(runs, cutoff=0.08, t_bs=30.0, t_bl=100.0)
     np.testing.assert_allclose(st.delta, 0.02, rtol=1e-12)
     np.testing.assert_allclose(st.u_f, 12.0, rtol=1e-12)
+
+
+def test_statistics_from_shared_filtered_estimates_equal_their_own_and_check_the_shape():
+    """Sets with the same cut-off share the low-passed estimates (app, sweep): the statistics are
+    the same as computed alone; estimates of other runs are refused before any work."""
+    rng = np.random.default_rng(7)
+    runs = _runs([0.02, 0.05, 0.01], [8.0, 12.0, 16.0], ["NTM", "ETM", "NTM"])
+    runs = RunData(runs.time, {k: v + rng.normal(0, 0.01, v.shape) for k, v in runs.channels.items()},
+                   runs.cases, {})
+    shared = filtered_estimates(runs, 0.08)
+    assert shared.shape == (3, 3, runs.time.size)
+    for t_bs in (10.0, 30.0):
+        alone, from_shared = (detector_statistics(runs, 0.08, t_bs, 100.0, filtered=f) for f in (None, shared))
+        for name in ("u_f", "delta", "mean", "std", "long_mean", "long_std"):
+            assert np.array_equal(getattr(alone, name), getattr(from_shared, name)), name
+    with pytest.raises(ConfigError, match="filtered"):
+        detector_statistics(runs, 0.08, 30.0, 100.0, filtered=shared[:, :2])
 
 
 def test_replay_energy_estimate_counts_only_derated_time_and_is_zero_without_derating():

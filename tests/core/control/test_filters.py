@@ -96,3 +96,28 @@ def test_settled_run_is_reset_then_step_and_scipys_lfilter_from_steady_state():
     np.testing.assert_allclose(y, expected, rtol=0, atol=1e-13 * np.abs(x).max())
     assert f.settled_run(x[0]).shape == (2000,) and np.array_equal(f.settled_run(x[0]), y[0])
     assert f.settled_run(np.empty((3, 0))).shape == (3, 0)  # nothing to filter, nothing read
+
+
+def test_settled_run_of_stacked_channels_equals_each_channel_alone():
+    """The detector filters its three estimates in one call, stacked on a leading axis."""
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((3, 4, 500)).cumsum(axis=-1)
+    f = filters.lowpass2(0.1, 0.7, 0.1)
+    y = f.settled_run(x)
+    assert y.shape == x.shape
+    for k in range(3):
+        assert np.array_equal(y[k], f.settled_run(x[k]))
+
+
+def test_rate_limited_is_the_online_rate_limiter_stepped_from_its_start():
+    """Bit for bit RateLimiter.step from ``start``, each case on its own (steps in both
+    directions, moves smaller than the limit passed unchanged)."""
+    rng = np.random.default_rng(6)
+    demand = np.clip(1.0 - np.abs(rng.standard_normal((5, 800)).cumsum(axis=1)) * 0.01, 0.6, 1.0)
+    demand[2, 300:] = 0.6  # a step larger than the limit
+    y = filters.rate_limited(demand, 0.02 * 0.1)
+    online = filters.RateLimiter(0.02, 0.1, 5)
+    online.reset(1.0)
+    assert np.array_equal(y, np.stack([online.step(demand[:, k]).copy() for k in range(demand.shape[1])], axis=1))
+    assert np.abs(np.diff(y[2])).max() <= 0.002 + 1e-15 and y[2, -1] == 0.6
+    assert filters.rate_limited(demand[0], 0.002).shape == (800,)

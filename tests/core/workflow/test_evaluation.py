@@ -237,24 +237,32 @@ def test_a_sweep_resolves_the_automatic_cut_off_once_and_keeps_explicit_ones(mon
         return SimpleNamespace(cutoff=f, setup=SimpleNamespace(digest=f"set-{f}", thresholds=None),
                                thresholds=SimpleNamespace(statistics=None))
 
+    thr_runs, base_runs = SimpleNamespace(name="threshold"), SimpleNamespace(name="baseline")
+    filtered = []  # the low-pass of (runs, cut-off): once per cut-off and run set
+
     def run_tlac(store, params, cases, setup, **kw):
-        return SimpleNamespace(prepared=prepare(params, setup, None), threshold_runs=None, baseline=None,
+        return SimpleNamespace(prepared=prepare(params, setup, None), threshold_runs=thr_runs, baseline=base_runs,
                                replay=SimpleNamespace(elapsed_s=0.0), threshold_mode="held-out",
                                threshold_seeds=(), evaluation_seeds=())
 
     for name, stub in (("run_tlac", run_tlac), ("prepare_tlac", prepare), ("tlac_report", lambda *a, **k: {}),
-                       ("report_row", lambda rep: {}), ("tradeoff_table", lambda rows: pd.DataFrame(rows))):
+                       ("report_row", lambda rep: {}), ("tradeoff_table", lambda rows: pd.DataFrame(rows)),
+                       ("filtered_estimates", lambda runs, f: filtered.append((runs.name, f))),
+                       ("detector_statistics", lambda *a, **k: None)):
         monkeypatch.setattr(sweep_module, name, stub)
     monkeypatch.setattr(replay_module, "replay", lambda *a, **k: SimpleNamespace(elapsed_s=0.0))
     monkeypatch.setattr(runner, "run_case_sets", lambda *a, **k: None)
     monkeypatch.setattr(runs_module, "load_runs", lambda *a, **k: None)
-    for cutoffs, expected, n_auto in (((None, 0.2, None, None), [0.111, 0.2, 0.111, 0.111], 1),
-                                      ((0.2, None, None), [0.2, 0.111, 0.111], 1),
-                                      ((0.2, 0.3), [0.2, 0.3], 0)):
+    for cutoffs, expected, n_auto, n_filtered in (((None, 0.2, None, None), [0.111, 0.2, 0.111, 0.111], 1, 4),
+                                                  ((0.2, None, None), [0.2, 0.111, 0.111], 1, 2),
+                                                  ((0.2, 0.3), [0.2, 0.3], 0, 2)):
         auto.clear()
+        filtered.clear()
         grid = [TlacParams(cutoff=c) for c in cutoffs]
         table = sweep_module.sweep(None, grid, [], default_setup(), ceiling=False)
         assert list(table["cutoff_hz"]) == expected and len(auto) == n_auto, cutoffs
+        # sets after the first filter each run set once per cut-off they share
+        assert len(filtered) == n_filtered == len(set(filtered)), (cutoffs, filtered)
 
 
 def test_report_options_reject_bad_input(capsys, tmp_path):
