@@ -93,6 +93,9 @@ CASE_JUMP = "case-jump"
 EXPORT = "export"
 EXPORT_FORMATS = ("png", "svg", "html", "csv")
 
+#: the tab a page opens on: its callbacks alone run when the page loads (the others when their tab opens)
+FIRST_TAB = "estimation"
+
 #: view (tab value) -> its figures, in page order
 VIEWS = {
     "estimation": ("estimation-timeseries", "coherence", "error-histograms"),

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from dash import dcc, html
 
-from app.ids import Ids
-from app.services import check_params, default_values, params_digest
+from app.ids import FIRST_TAB, Ids
+from app.services import check_params, default_values
 from app.views import (
     closed_loop,
     compare,
@@ -23,6 +23,8 @@ from app.views import (
     separation,
     url_state,
 )
+from app.views.case_picker import initial_case
+from app.views.panel import params_store
 
 __all__ = ["shell", "TABS"]
 
@@ -41,9 +43,8 @@ TABS = {
 
 
 def _stores(actx, ready: bool, missing: int, total: int) -> list:
-    values = default_values()
     return [
-        dcc.Store(id=Ids.PARAMS, data={"values": values, "digest": params_digest(check_params(values).params)}),
+        dcc.Store(id=Ids.PARAMS, data=params_store(check_params(default_values()).params)),
         dcc.Store(id=Ids.BASELINE, data={"ready": ready, "missing": missing, "total": total}),
         dcc.Store(id=Ids.JOB_REQUEST, storage_type="session"),  # a reloaded page reattaches to its job
         *url_state.layout(),
@@ -73,13 +74,25 @@ def _skip_links() -> html.Nav:
         html.A("Skip to the parameters", href=f"#{Ids.PANEL}", className="skip-link")])
 
 
-def shell(actx) -> html.Div:
+#: the views with a case picker: they start on the default case
+CASE_TABS = ("estimation", "closed-loop", "compare")
+
+
+def shell(actx, settle: bool = True) -> html.Div:
+    """The page. ``settle``: start the case pickers on the default set's top case (computed here, or
+    waited for while the warm-up computes it) and come with the first tab's figures drawn for it,
+    so that the first view waits for no callback; without, on the first case and placeholders."""
     svc = actx.svc
     missing, total = svc.baseline_status()
     ready = missing == 0
-    tabs = dcc.Tabs(id=Ids.TABS, value="estimation", className="tabs", children=[
-        dcc.Tab(label=label, value=value, children=[imported.tab_note(value), build(svc)], id=f"tab-{value}",
-                className="tab", selected_className="tab-selected")
+    case = None
+    if settle and ready:
+        case = initial_case(svc)
+        case = 0 if case is None else case  # the figures then say why nothing can be shown
+    tabs = dcc.Tabs(id=Ids.TABS, value=FIRST_TAB, className="tabs", children=[
+        dcc.Tab(label=label, value=value, children=[imported.tab_note(value),
+                                                    build(svc, case) if value in CASE_TABS else build(svc)],
+                id=f"tab-{value}", className="tab", selected_className="tab-selected")
         for value, (label, build) in TABS.items()])
     return html.Div(className="app", children=[
         _skip_links(),

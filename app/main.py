@@ -24,6 +24,7 @@ import logging
 import uuid
 from pathlib import Path
 
+import flask
 from dash import Dash
 
 from app import layout
@@ -94,13 +95,19 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
                background_callback_manager=manager, serve_locally=True, compress=False,
                suppress_callback_exceptions=not settings.debug)
     actx = AppContext(svc=svc, records=records, settings=settings, uid=uuid.uuid4().hex)
-    app.layout = lambda: layout.shell(actx)
+    # Dash also builds the page once at its first request, only to check it: that build must not
+    # wait for the default case, or it would hold the first answer
+    app.layout = lambda: layout.shell(actx, settle=_serving_page())
     register_all(app, actx)
     _secure(app, settings)
     app.tlac_services, app.tlac_jobs, app.tlac_celery, app.tlac_context = svc, records, celery_app, actx
     if settings.warm_up and services is None:
         start_warm_up(svc, busy=lambda: bool(records.active()))
     return app
+
+
+def _serving_page() -> bool:
+    return flask.has_request_context() and flask.request.path.endswith("/_dash-layout")
 
 
 _LAZY: dict = {}

@@ -16,10 +16,9 @@ from dash import ALL, Input, Output, State, ctx, dcc, html, no_update
 from dash.exceptions import PreventUpdate
 
 from app import ids
-from app.ids import Ids
-from app.services import BaselineMissing, ConfigError, StoreError, default_values
+from app.ids import FIRST_TAB, Ids
+from app.services import BaselineMissing, ConfigError, StoreError
 from app.services.case_ranking import LOADS, RANKINGS, case_table, rank_cases, ranking_basis, top_case
-from app.services.params import check_params
 from app.views.common import make_state
 
 __all__ = ["layout", "initial_case", "default_case", "ranking_view", "default_cases", "jump_to", "register", "PICKERS"]
@@ -28,31 +27,27 @@ __all__ = ["layout", "initial_case", "default_case", "ranking_view", "default_ca
 PICKERS = {"cl": Ids.CL_CASE, "est": Ids.EST_CASE}
 
 
-def initial_case(svc) -> int:
-    """The default case at page build: the top case by the replay's derated time of the default
-    set when its preview is already computed, else the first case (the default-case callback
-    corrects it once the preview answers)."""
-    try:
-        preview = svc.computed_preview(check_params(default_values()).params)
-    except (BaselineMissing, ConfigError, StoreError):
-        return 0
-    if preview is None:
-        return 0
-    frac = [float(x) for x in preview.replay.derated_fraction]
-    return max(range(len(frac)), key=lambda i: (frac[i], -i)) if frac else 0
-
-
-def default_case(svc) -> int:
-    """The case the pickers follow for the default parameters (what :func:`default_cases` sets on
-    the page's first call), 0 before the baseline runs exist."""
+def initial_case(svc) -> int | None:
+    """The case the pickers start on: the top case of the default parameters (computed here, or
+    waited for while the warm-up computes it), None before the baseline runs exist (the
+    default-case callback sets the pickers once they do)."""
     state = make_state(None)
     try:
         return top_case(svc, state.params, state.thresholds)
     except (BaselineMissing, ConfigError, StoreError):
-        return 0
+        return None
 
 
-def layout() -> html.Details:
+def default_case(svc) -> int:
+    """The case the pickers follow for the default parameters, 0 before the baseline runs exist."""
+    case = initial_case(svc)
+    return 0 if case is None else case
+
+
+def layout(case: int | None = None) -> html.Details:
+    """The ranking, and the store of what the pickers were set to by default: ``case``, the page's
+    start (None before the baseline runs exist: the default-case callback's first call then sets
+    every picker)."""
     options = [{"label": label, "value": key} for key, label in RANKINGS.items()]
     return html.Details(open=True, className="case-ranking", children=[
         html.Summary("Cases ranked: where TLAC derates and where the loads change"),
@@ -60,7 +55,7 @@ def layout() -> html.Details:
             html.Span("rank by", className="case-ranking-label", id="rank-by-label"),
             dcc.RadioItems(id=Ids.RANK_BY, options=options, value="derated", inline=True, className="param-radio"),
         ]),
-        dcc.Store(id=Ids.CASE_AUTO),  # None until the first default: every picker follows
+        dcc.Store(id=Ids.CASE_AUTO, data=None if case is None else {key: case for key in PICKERS}),
         html.Div(id=Ids.CASE_RANKING, className="case-ranking-table", role="region",
                  **{"aria-label": "ranked cases", "aria-live": "polite"}),
     ])
@@ -157,7 +152,7 @@ def jump_to(triggered: Mapping | None, value) -> int:
 def register(app, actx) -> None:
     @app.callback(Output(Ids.CASE_RANKING, "children"), Input(Ids.PARAMS, "data"), Input(Ids.RANK_BY, "value"),
                   Input(Ids.CL_CASE, "value"), Input(Ids.BASELINE, "data"), Input(Ids.STORE_VERSION, "data"),
-                  Input(Ids.TABS, "value"))
+                  Input(Ids.TABS, "value"), prevent_initial_call=FIRST_TAB != "closed-loop")
     def _ranking(params_data, by, case, baseline_state, _version, active):
         if active != "closed-loop":
             raise PreventUpdate  # brought up to date when the tab is opened
@@ -165,7 +160,8 @@ def register(app, actx) -> None:
 
     @app.callback(Output(Ids.CL_CASE, "value"), Output(Ids.EST_CASE, "value"), Output(Ids.CASE_AUTO, "data"),
                   Input(Ids.PARAMS, "data"), Input(Ids.BASELINE, "data"), Input(Ids.STORE_VERSION, "data"),
-                  State(Ids.CL_CASE, "value"), State(Ids.EST_CASE, "value"), State(Ids.CASE_AUTO, "data"))
+                  State(Ids.CL_CASE, "value"), State(Ids.EST_CASE, "value"), State(Ids.CASE_AUTO, "data"),
+                  prevent_initial_call=True)  # the page starts on the default case (app.layout.shell)
     def _default(params_data, baseline_state, _version, cl, est, auto):
         return default_cases(actx.svc, params_data, baseline_state, cl, est, auto)
 

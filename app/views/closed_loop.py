@@ -7,7 +7,7 @@ from __future__ import annotations
 from dash import Input, html
 
 from app.figures import closed_loop_timeseries, replay_timeseries
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.views import case_picker as ranking
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 from app.views.estimation import case_picker
@@ -17,10 +17,10 @@ __all__ = ["layout", "figures", "update", "register"]
 VIEW = "closed-loop"
 
 
-def layout(svc) -> html.Div:
+def layout(svc, case: int | None = None) -> html.Div:
     return html.Div(className="view", children=[
-        html.Div(className="view-controls", children=[html.Label("case"), case_picker(svc, Ids.CL_CASE)]),
-        ranking.layout(),
+        html.Div(className="view-controls", children=[html.Label("case"), case_picker(svc, Ids.CL_CASE, case)]),
+        ranking.layout(case),
         figure_card("closed-loop-timeseries", "Baseline vs TLAC"),
         figure_card("replay-timeseries", "Replay of the detector on this case (open loop)"),
     ])
@@ -43,7 +43,7 @@ def update(svc, active, baseline_state, params_data, case) -> list:
 def register(app, actx) -> None:
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
                   Input(Ids.PARAMS, "data"), Input(Ids.CL_CASE, "value"), Input(Ids.JOB_RESULT, "data"),
-                  Input(Ids.STORE_VERSION, "data"))
+                  Input(Ids.STORE_VERSION, "data"), prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, params_data, case, _result, _version):
         return update(actx.svc, active, baseline_state, params_data, case)
 

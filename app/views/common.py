@@ -104,8 +104,10 @@ def modebar_config(name: str, digest: str) -> dict:
     return graph_config(export_name(name, digest, "png").rsplit(".", 1)[0])
 
 
-def figure_card(name: str, title: str, note: str = "") -> html.Section:
-    """A figure with its title, export buttons (PNG, SVG, HTML, CSV) and caption."""
+def figure_card(name: str, title: str, note: str = "", drawn: Sequence | None = None) -> html.Section:
+    """A figure with its title, export buttons (PNG, SVG, HTML, CSV) and caption; ``drawn``: its
+    [figure, caption, config] as a callback would set them (else a placeholder until one does)."""
+    figure, caption, config = drawn if drawn is not None else (PLACEHOLDER, None, modebar_config(name, ""))
     buttons = [html.Button(fmt.upper(), id=ids.export(name, fmt), n_clicks=0, className=f"export export-{fmt}",
                            title=f"Download {FORMAT_TITLES[fmt]}") for fmt in ids.EXPORT_FORMATS]
     return html.Section(id=ids.card(name), className="figure-card", children=[
@@ -113,10 +115,8 @@ def figure_card(name: str, title: str, note: str = "") -> html.Section:
             html.H3(title), html.Div(buttons, className="export-buttons", role="group",
                                      **{"aria-label": f"export {title}"})]),
         html.P(note, className="figure-note") if note else None,
-        dcc.Loading(dcc.Graph(id=ids.graph(name), config=modebar_config(name, ""),
-                              figure=PLACEHOLDER),
-                    type="dot", delay_show=500),
-        html.P(id=ids.caption(name), className="caption"),
+        dcc.Loading(dcc.Graph(id=ids.graph(name), config=config, figure=figure), type="dot", delay_show=500),
+        html.P(caption, id=ids.caption(name), className="caption"),
     ])
 
 

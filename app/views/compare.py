@@ -24,7 +24,7 @@ from app.figures.compare import (
     compare_exceedance,
     compare_timeseries,
 )
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.services.compare import compare_sets, set_labels, stored_sets
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 from app.views.estimation import case_picker
@@ -34,7 +34,7 @@ __all__ = ["layout", "figures", "update", "choices", "register", "VIEW"]
 VIEW = "compare"
 
 
-def layout(svc) -> html.Div:
+def layout(svc, case: int | None = None) -> html.Div:
     channels = [{"label": lab.replace("<sub>", "").replace("</sub>", ""), "value": k}
                 for k, (lab, _) in TIMESERIES_CHANNELS.items()]
     return html.Div(className="view", children=[
@@ -49,7 +49,7 @@ def layout(svc) -> html.Div:
             figure_card("compare-energy", "Energy loss per wind speed"),
             figure_card("compare-dels", "Lifetime damage-equivalent loads")]),
         html.Div(className="view-controls", children=[
-            html.Label("case", htmlFor=Ids.CMP_CASE), case_picker(svc, Ids.CMP_CASE),
+            html.Label("case", htmlFor=Ids.CMP_CASE), case_picker(svc, Ids.CMP_CASE, case),
             html.Label("channel", htmlFor=Ids.CMP_CHANNEL),
             dcc.Dropdown(id=Ids.CMP_CHANNEL, options=channels, value="tower_base_fa", clearable=False,
                          className="case-picker")]),
@@ -122,12 +122,13 @@ def register(app, actx) -> None:
     @app.callback(Output(Ids.CMP_A, "options"), Output(Ids.CMP_A, "value"), Output(Ids.CMP_B, "options"),
                   Output(Ids.CMP_B, "value"), Output(Ids.CMP_MESSAGE, "children"),
                   Input(Ids.TABS, "value"), Input(Ids.STORE_VERSION, "data"), Input(Ids.JOB_RESULT, "data"),
-                  State(Ids.PARAMS, "data"), State(Ids.CMP_A, "value"), State(Ids.CMP_B, "value"))
+                  State(Ids.PARAMS, "data"), State(Ids.CMP_A, "value"), State(Ids.CMP_B, "value"),
+                  prevent_initial_call=VIEW != FIRST_TAB)
     def _choices(active, _version, _result, params_data, a, b):
         return choices(actx.svc, active, params_data, a, b)
 
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
                   Input(Ids.CMP_A, "value"), Input(Ids.CMP_B, "value"), Input(Ids.CMP_CASE, "value"),
-                  Input(Ids.CMP_CHANNEL, "value"), State(Ids.PARAMS, "data"))
+                  Input(Ids.CMP_CHANNEL, "value"), State(Ids.PARAMS, "data"), prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, a, b, case, channel, params_data):
         return update(actx.svc, active, baseline_state, params_data, a, b, case, channel)

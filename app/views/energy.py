@@ -9,7 +9,7 @@ from dash import Input, html
 from app.figures import FigureData, energy_tables
 from app.figures.common import empty_figure
 from app.figures.compare import Overlay, compare_energy
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state, set_name
 
 __all__ = ["layout", "figures", "update", "register"]
@@ -48,6 +48,7 @@ def update(svc, active, baseline_state, params_data) -> list:
 
 def register(app, actx) -> None:
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
-                  Input(Ids.PARAMS, "data"), Input(Ids.JOB_RESULT, "data"), Input(Ids.STORE_VERSION, "data"))
+                  Input(Ids.PARAMS, "data"), Input(Ids.JOB_RESULT, "data"), Input(Ids.STORE_VERSION, "data"),
+                  prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, params_data, _result, _version):
         return update(actx.svc, active, baseline_state, params_data)

@@ -8,7 +8,7 @@ from dash import Input, dcc, html
 
 from app.figures import FigureData, exceedance_figure, load_change_table
 from app.figures.common import empty_figure
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.services import EXCEEDANCE_PROBABILITIES
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 
@@ -49,6 +49,6 @@ def update(svc, active, baseline_state, params_data, probabilities) -> list:
 def register(app, actx) -> None:
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
                   Input(Ids.PARAMS, "data"), Input(Ids.EXC_PROBS, "value"), Input(Ids.JOB_RESULT, "data"),
-                  Input(Ids.STORE_VERSION, "data"))
+                  Input(Ids.STORE_VERSION, "data"), prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, params_data, probabilities, _result, _version):
         return update(actx.svc, active, baseline_state, params_data, probabilities)

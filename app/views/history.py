@@ -10,7 +10,7 @@ from dash.exceptions import PreventUpdate
 
 from app.figures import FigureData, compare_runs, tradeoff_figure
 from app.figures.common import empty_figure
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.services.compare import set_labels
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 
@@ -88,11 +88,12 @@ def register(app, actx) -> None:
     @app.callback(Output(Ids.HIST_A, "options"), Output(Ids.HIST_A, "value"), Output(Ids.HIST_B, "options"),
                   Output(Ids.HIST_B, "value"), Output(Ids.HIST_MESSAGE, "children"),
                   Input(Ids.TABS, "value"), Input(Ids.STORE_VERSION, "data"), Input(Ids.JOB_RESULT, "data"),
-                  State(Ids.PARAMS, "data"), State(Ids.HIST_A, "value"), State(Ids.HIST_B, "value"))
+                  State(Ids.PARAMS, "data"), State(Ids.HIST_A, "value"), State(Ids.HIST_B, "value"),
+                  prevent_initial_call=VIEW != FIRST_TAB)
     def _choices(active, _version, _result, params_data, a, b):
         return choices(actx.svc, active, params_data, a, b)
 
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
-                  Input(Ids.HIST_A, "value"), Input(Ids.HIST_B, "value"))
+                  Input(Ids.HIST_A, "value"), Input(Ids.HIST_B, "value"), prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, a, b):
         return update(actx.svc, active, baseline_state, a, b)

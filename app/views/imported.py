@@ -29,7 +29,7 @@ from app.figures.imported import (
     segments_figure,
     series_figure,
 )
-from app.ids import Ids
+from app.ids import FIRST_TAB, Ids
 from app.services import SIMULATED, ConfigError, StoreError
 from app.services.memo import Memo
 from app.views.common import figure_card, figure_outputs, guarded
@@ -317,7 +317,8 @@ def register(app, actx, tabs: Sequence[str] = tuple(NOT_APPLICABLE)) -> None:
         return channel_controls(actx.svc, set_id, run, current)
 
     @app.callback(*figure_outputs(FIGURES), Input(Ids.TABS, "value"), Input(Ids.DATA_SET, "value"),
-                  Input(Ids.IMP_RUN, "value"), Input(Ids.IMP_CHANNELS, "value"))
+                  Input(Ids.IMP_RUN, "value"), Input(Ids.IMP_CHANNELS, "value"),
+                  prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, set_id, run, channels):
         return update(actx.svc, active, set_id, run, channels)
 

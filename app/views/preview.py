@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from dash import ALL, Input, Output, State, html
+from dash import ALL, Input, Output, State, html, no_update
 from dash.exceptions import PreventUpdate
 
 from app import ids
@@ -93,24 +93,25 @@ def closed_loop_status(svc, params_data, baseline_state) -> html.Span:
                       f"setup {digest}); press Run to simulate the set with TLAC."], className="status-muted")
 
 
-def preview_from_panel(svc, values, id_list, cutoff_mode, baseline_state, thresholds=None) -> list:
+def preview_from_panel(svc, values, id_list, cutoff_mode, baseline_state, thresholds=None, current=None) -> list:
     """update_preview straight from the panel's controls (a slider move is one request), plus the
     parameter set shown for the ``params`` store, which then triggers the closed-loop status and
-    the views; invalid values: no update (everything keeps the last valid set)."""
+    the views (no update when it is the ``current`` set: the page's first call then starts
+    nothing); invalid values: no update (everything keeps the last valid set)."""
     check = panel_check(values, id_list, cutoff_mode)
     if not check.ok:
         raise PreventUpdate
     data = params_store(check.params, thresholds)
-    return [*update_preview(svc, data, baseline_state), data]
+    return [*update_preview(svc, data, baseline_state), no_update if data == current else data]
 
 
 def register(app, actx) -> None:
     @app.callback(Output(Ids.KPI, "children"), *figure_outputs(FIGURES), Output(Ids.PARAMS, "data"),
                   Input({"type": ids.PARAM, "name": ALL}, "value"), Input(Ids.CUTOFF_MODE, "value"),
                   Input(Ids.BASELINE, "data"), Input(Ids.THRESHOLD_MODE, "value"),
-                  State({"type": ids.PARAM, "name": ALL}, "id"))
-    def _preview(values, cutoff_mode, baseline_state, thresholds, id_list):
-        return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state, thresholds)
+                  State({"type": ids.PARAM, "name": ALL}, "id"), State(Ids.PARAMS, "data"))
+    def _preview(values, cutoff_mode, baseline_state, thresholds, id_list, current):
+        return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state, thresholds, current)
 
     # after the preview has answered (it needs the CPU first: it writes PARAMS), and whenever the
     # store grew

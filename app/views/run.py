@@ -305,6 +305,7 @@ def register(app, actx) -> None:
 
     @app.callback(Output(Ids.JOB_WATCH, "children"), Output(Ids.BASELINE, "data"), Output(Ids.STORE_VERSION, "data"),
                   Input(Ids.JOB_POLL, "n_intervals"), State(Ids.JOB_REQUEST, "data"), State(Ids.BASELINE, "data"),
-                  State(Ids.STORE_VERSION, "data"))
+                  State(Ids.STORE_VERSION, "data"),
+                  prevent_initial_call=True)  # the page starts with both (app.layout); the first poll is after 1 s
     def _watch(_n, request, baseline_state, version):
         return watch_jobs(actx, request, baseline_state, version)

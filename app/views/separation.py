@@ -6,7 +6,7 @@ from __future__ import annotations
 from dash import Input, html
 
 from app.figures import separability_figure, separation_scatter
-from app.ids import VIEWS, Ids
+from app.ids import FIRST_TAB, VIEWS, Ids
 from app.views.common import ViewState, display, figure_card, figure_outputs, make_state
 
 __all__ = ["layout", "figures", "update", "register"]
@@ -42,6 +42,6 @@ def update(svc, active, baseline_state, params_data) -> list:
 
 def register(app, actx) -> None:
     @app.callback(*figure_outputs(VIEWS[VIEW]), Input(Ids.TABS, "value"), Input(Ids.BASELINE, "data"),
-                  Input(Ids.PARAMS, "data"))
+                  Input(Ids.PARAMS, "data"), prevent_initial_call=VIEW != FIRST_TAB)
     def _update(active, baseline_state, params_data):
         return update(actx.svc, active, baseline_state, params_data)

@@ -93,6 +93,21 @@ def fresh_store(env, tmp_path):
 
 
 # ----------------------------------------------------------------------------- live server
+@pytest.fixture(scope="module")
+def actx(env, tmp_path_factory):
+    """The app's context on the small store (services, job records, settings), without a server."""
+    from app.jobs import JobRecords
+    from app.services import Services
+    from app.settings import AppSettings
+    from app.views import AppContext
+
+    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+    records = JobRecords(tmp_path_factory.mktemp("jobs") / "status", max_jobs=1, timeout_s=600)
+    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), threshold_set=str(env.thr_file),
+                           warm_up=False)
+    return AppContext(svc=svc, records=records, settings=settings, uid="test")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

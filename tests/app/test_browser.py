@@ -147,6 +147,26 @@ def test_every_view_renders_without_console_errors(page: Page, live_app, errors)
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("Closed loop")
 
 
+def test_the_first_tab_comes_with_the_page_and_hidden_tabs_wait_for_theirs(page: Page, live_app, errors):
+    """No figure callback runs at load: the first tab's figures come with the page, and each
+    hidden tab's callbacks run when it opens (each request at load costs the page's main thread
+    and the server while the first view is drawn)."""
+    outputs: list[str] = []
+    page.on("request", lambda r: outputs.append(json.loads(r.post_data)["output"])
+            if "_dash-update-component" in r.url else None)
+    _open(page, live_app.url)
+    for figure in ids.VIEWS[ids.FIRST_TAB]:
+        _wait_figure(page, figure)
+    page.wait_for_timeout(2000)  # the page's first callbacks, and its first job poll, are done by then
+    asked = " ".join(outputs)
+    assert outputs and f"{ids.graph('replay-summary')}." in asked  # the preview still asks
+    assert not [f for f in ids.FIGURES if f != "replay-summary" and f"{ids.graph(f)}." in asked], asked
+    assert ids.Ids.CASE_AUTO not in asked  # the pickers start on the default case
+    page.click("#tab-separation")
+    _wait_figure(page, "separation-scatter")
+    assert f"{ids.graph('separation-scatter')}." in " ".join(outputs)
+
+
 def test_moving_q_moves_the_threshold_curve_and_the_replay(page: Page, live_app, errors):
     _open(page, live_app.url)
     before = _data(page, "replay-summary", "g.data.map(t => Array.from(t.y))")

@@ -44,15 +44,6 @@ def store_of(params: TlacParams, thresholds: str = "held-out") -> dict:
     return {"values": values_of(params), "digest": params_digest(params), "thresholds": thresholds}
 
 
-@pytest.fixture(scope="module")
-def actx(env, tmp_path_factory):
-    svc = Services(env.cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
-    records = JobRecords(tmp_path_factory.mktemp("jobs") / "status", max_jobs=1, timeout_s=600)
-    settings = AppSettings(cache_dir=env.cache, case_set=str(env.set_file), threshold_set=str(env.thr_file),
-                           warm_up=False)
-    return AppContext(svc=svc, records=records, settings=settings, uid="test")
-
-
 # ----------------------------------------------------------------------------- panel
 def test_valid_panel_values_reach_the_params_store():
     vals, mode = panel_of({**default_values(), "quantile": 0.9})
