@@ -42,10 +42,10 @@ TABS = {
 }
 
 
-def _stores(actx, ready: bool, missing: int, total: int) -> list:
+def _stores(actx, params: dict, baseline: dict) -> list:
     return [
-        dcc.Store(id=Ids.PARAMS, data=params_store(check_params(default_values()).params)),
-        dcc.Store(id=Ids.BASELINE, data={"ready": ready, "missing": missing, "total": total}),
+        dcc.Store(id=Ids.PARAMS, data=params),
+        dcc.Store(id=Ids.BASELINE, data=baseline),
         dcc.Store(id=Ids.JOB_REQUEST, storage_type="session"),  # a reloaded page reattaches to its job
         *url_state.layout(),
         dcc.Store(id=Ids.JOB_RESULT),
@@ -79,12 +79,15 @@ CASE_TABS = ("estimation", "closed-loop", "compare")
 
 
 def shell(actx, settle: bool = True) -> html.Div:
-    """The page. ``settle``: start the case pickers on the default set's top case (computed here, or
-    waited for while the warm-up computes it) and come with the first tab's figures drawn for it,
-    so that the first view waits for no callback; without, on the first case and placeholders."""
+    """The page. ``settle``: come with the default set's replay preview, and start the case pickers
+    on its top case with the first tab's figures drawn for it (computed here, or waited for while
+    the warm-up computes them), so that the first view waits for no callback; without, with
+    placeholders and the pickers on the first case."""
     svc = actx.svc
     missing, total = svc.baseline_status()
     ready = missing == 0
+    baseline = {"ready": ready, "missing": missing, "total": total}
+    params = params_store(check_params(default_values()).params)
     case = None
     if settle and ready:
         case = initial_case(svc)
@@ -96,16 +99,15 @@ def shell(actx, settle: bool = True) -> html.Div:
         for value, (label, build) in TABS.items()])
     return html.Div(className="app", children=[
         _skip_links(),
-        *_stores(actx, ready, missing, total),
+        *_stores(actx, params, baseline),
         _header(svc),
         html.Div(className="body", children=[
             panel.layout(upload_max_bytes=actx.settings.upload_max_bytes, threshold_note=svc.threshold_note()),
             html.Main(className="main", children=[
                 imported.chooser(svc),
                 run.layout(),
-                html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(
-                    {"ready": ready, "missing": missing, "total": total})),
-                preview.layout(),
+                html.Div(id=Ids.FIRST_USE, className="first-use", children=run.first_use_banner(baseline)),
+                preview.layout(drawn=preview.update_preview(svc, params, baseline) if case is not None else None),
                 html.Div(id=Ids.EXPORT_MESSAGE, className="export-message", role="status"),
                 tabs,
             ]),

@@ -98,12 +98,23 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     # Dash also builds the page once at its first request, only to check it: that build must not
     # wait for the default case, or it would hold the first answer
     app.layout = lambda: layout.shell(actx, settle=_serving_page())
+    app.index_string = app.index_string.replace("{%css%}", "{%css%}" + _preloads(app.config.requests_pathname_prefix))
     register_all(app, actx)
     _secure(app, settings)
     app.tlac_services, app.tlac_jobs, app.tlac_celery, app.tlac_context = svc, records, celery_app, actx
     if settings.warm_up and services is None:
         start_warm_up(svc, busy=lambda: bool(records.active()))
     return app
+
+
+#: dcc's lazily loaded chunks the page's components need: asked for only once the layout has been
+#: rendered, they cost a round trip after it; preloaded, they arrive with the page's scripts
+PRELOADED_CHUNKS = ("datepicker", "dropdown", "graph", "slider", "upload")
+
+
+def _preloads(prefix: str) -> str:
+    return "".join(f'<link rel="preload" as="script" href="{prefix}_dash-component-suites/dash/dcc/async-{c}.js">'
+                   for c in PRELOADED_CHUNKS)
 
 
 def _serving_page() -> bool:

@@ -59,8 +59,8 @@ def figure_builders():
 
 def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
     """Build the first view's figures (preview strip, estimation tab) for the default state: the
-    default parameters, and the case the page's pickers then default to (the top case by derated
-    time; its table is then memoised for the page's default-case callback too)."""
+    default parameters, and the case the page's pickers start on (the top case by derated time),
+    so that the page's layout, which carries them, finds them built."""
     from app.views.case_picker import default_case
     from app.views.common import guarded, make_state, memoised
 

@@ -22,10 +22,14 @@ __all__ = ["layout", "figures", "kpis", "update_preview", "preview_from_panel", 
 FIGURES = ("replay-summary",)
 
 
-def layout(threshold_note: str = "") -> html.Section:
+def layout(threshold_note: str = "", drawn: list | None = None) -> html.Section:
+    """The KPI boxes and the replay figure; ``drawn``: what :func:`update_preview` gives for the
+    page's parameter set (else dashes and a placeholder until the callback answers)."""
+    boxes, *figure = drawn if drawn is not None else (kpis(None), None)
     return html.Section(className="preview", children=[
-        html.Div(id=Ids.KPI, className="kpis", children=kpis(None)),
-        figure_card("replay-summary", "Replay preview: thresholds and predicted derating", threshold_note),
+        html.Div(id=Ids.KPI, className="kpis", children=boxes),
+        figure_card("replay-summary", "Replay preview: thresholds and predicted derating", threshold_note,
+                    drawn=figure if drawn is not None else None),
     ])
 
 
@@ -109,7 +113,8 @@ def register(app, actx) -> None:
     @app.callback(Output(Ids.KPI, "children"), *figure_outputs(FIGURES), Output(Ids.PARAMS, "data"),
                   Input({"type": ids.PARAM, "name": ALL}, "value"), Input(Ids.CUTOFF_MODE, "value"),
                   Input(Ids.BASELINE, "data"), Input(Ids.THRESHOLD_MODE, "value"),
-                  State({"type": ids.PARAM, "name": ALL}, "id"), State(Ids.PARAMS, "data"))
+                  State({"type": ids.PARAM, "name": ALL}, "id"), State(Ids.PARAMS, "data"),
+                  prevent_initial_call=True)  # the page comes with the preview of its set (app.layout.shell)
     def _preview(values, cutoff_mode, baseline_state, thresholds, id_list, current):
         return preview_from_panel(actx.svc, values, id_list, cutoff_mode, baseline_state, thresholds, current)
 

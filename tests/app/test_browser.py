@@ -18,6 +18,7 @@ from plotly.offline import get_plotlyjs_version
 
 from app import ids
 from app.figures.common import export_name
+from app.main import PRELOADED_CHUNKS
 from app.services import check_params, default_values, params_digest
 
 pytestmark = pytest.mark.browser
@@ -147,21 +148,24 @@ def test_every_view_renders_without_console_errors(page: Page, live_app, errors)
     expect(page.locator(f"#{ids.Ids.CLOSED_LOOP_STATUS}")).to_contain_text("Closed loop")
 
 
-def test_the_first_tab_comes_with_the_page_and_hidden_tabs_wait_for_theirs(page: Page, live_app, errors):
-    """No figure callback runs at load: the first tab's figures come with the page, and each
-    hidden tab's callbacks run when it opens (each request at load costs the page's main thread
-    and the server while the first view is drawn)."""
+def test_the_first_view_comes_with_the_page_and_hidden_tabs_wait_for_theirs(page: Page, live_app, errors):
+    """No figure callback runs at load: the preview and the first tab's figures come with the
+    page, and each hidden tab's callbacks run when it opens (each request at load costs the
+    page's main thread and the server while the first view is drawn). The dcc chunks the page
+    loads are the ones it preloads."""
     outputs: list[str] = []
+    chunks: list[str] = []
     page.on("request", lambda r: outputs.append(json.loads(r.post_data)["output"])
             if "_dash-update-component" in r.url else None)
+    page.on("request", lambda r: chunks.append(r.url.rsplit("/", 1)[-1]) if "/dcc/async-" in r.url else None)
     _open(page, live_app.url)
     for figure in ids.VIEWS[ids.FIRST_TAB]:
         _wait_figure(page, figure)
     page.wait_for_timeout(2000)  # the page's first callbacks, and its first job poll, are done by then
     asked = " ".join(outputs)
-    assert outputs and f"{ids.graph('replay-summary')}." in asked  # the preview still asks
-    assert not [f for f in ids.FIGURES if f != "replay-summary" and f"{ids.graph(f)}." in asked], asked
-    assert ids.Ids.CASE_AUTO not in asked  # the pickers start on the default case
+    assert outputs and not [f for f in ids.FIGURES if f"{ids.graph(f)}." in asked], asked
+    assert ids.Ids.CASE_AUTO not in asked and f"{ids.Ids.KPI}." not in asked  # the page starts on them
+    assert sorted(set(chunks)) == [f"async-{c}.js" for c in sorted(PRELOADED_CHUNKS)]
     page.click("#tab-separation")
     _wait_figure(page, "separation-scatter")
     assert f"{ids.graph('separation-scatter')}." in " ".join(outputs)

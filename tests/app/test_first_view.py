@@ -1,6 +1,7 @@
-"""The page's first view needs no callback: the layout starts the case pickers on the default
-set's top case and comes with the first tab's figures drawn; the preview's first call starts
-nothing downstream. (The browser side, that no figure callback runs at load: test_browser.py.)"""
+"""The page's first view needs no callback: the layout comes with the default set's replay
+preview, starts the case pickers on its top case and comes with the first tab's figures drawn;
+the preview's call leaves the params store alone when it holds the set. (The browser side, that
+no figure callback runs at load: test_browser.py.)"""
 
 from __future__ import annotations
 
@@ -32,12 +33,14 @@ def _components(page) -> dict:
 
 
 def test_the_page_starts_on_the_top_case_with_the_first_tab_drawn(actx):
-    """What the page's first callbacks used to set comes with the page: the pickers on the default
-    set's top case (the default-case store saying so) and the first tab's figures drawn for it,
-    as its callback draws them. Dash's check-only build (settle=False) computes and draws nothing."""
+    """What the page's first callbacks used to set comes with the page, as the callbacks set it:
+    the preview of the default set, the pickers on its top case (the default-case store saying
+    so) and the first tab's figures drawn for it. Dash's check-only build (settle=False) computes
+    and draws nothing."""
     from app.services.case_ranking import top_case
 
-    top = top_case(actx.svc, check_params(default_values()).params)
+    params = check_params(default_values()).params
+    top = top_case(actx.svc, params)
     assert top != 0  # else the start case could not be told from the first one
     page = _components(layout.shell(actx))
     assert page[Ids.EST_CASE]["value"] == page[Ids.CL_CASE]["value"] == page[Ids.CMP_CASE]["value"] == top
@@ -48,9 +51,16 @@ def test_the_page_starts_on_the_top_case_with_the_first_tab_drawn(actx):
         assert figure["data"] and figure == json.loads(drawn[3 * k].to_json()), name
         assert page[ids.caption(name)]["children"] == drawn[3 * k + 1], name
     assert actx.svc.case_labels()[top] in page[ids.graph("estimation-timeseries")]["figure"]["layout"]["title"]["text"]
+    kpis, figure, caption, config = preview.update_preview(actx.svc, params_store(params), READY)
+    boxes = json.loads(json.dumps([b.to_plotly_json() for b in kpis], default=lambda o: o.to_plotly_json()))
+    assert page[Ids.KPI]["children"] == boxes and "%" in json.dumps(boxes)
+    assert page[ids.graph("replay-summary")]["figure"] == json.loads(figure.to_json()) and figure.data
+    assert page[ids.caption("replay-summary")]["children"] == caption
+    assert page[ids.graph("replay-summary")]["config"] == config
     check = _components(layout.shell(actx, settle=False))
     assert check[Ids.EST_CASE]["value"] == 0 and check[Ids.CASE_AUTO].get("data") is None
-    assert all(check[ids.graph(n)]["figure"]["data"] == [] for n in ids.VIEWS[ids.FIRST_TAB])
+    assert all(check[ids.graph(n)]["figure"]["data"] == [] for n in ("replay-summary", *ids.VIEWS[ids.FIRST_TAB]))
+    assert "%" not in json.dumps(check[Ids.KPI]["children"])
 
 
 def test_the_preview_leaves_the_params_store_alone_when_it_holds_the_set(actx):
