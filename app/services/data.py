@@ -366,11 +366,6 @@ class Services(HistoryMixin, ImportedMixin):
             return Preview(params, f_c, not params.cutoff, thr, rep, m)
         return self._preview.get((m, params_key(params)), compute)
 
-    def computed_preview(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE) -> Preview | None:
-        """The preview of ``params`` if it is already computed, else None (never computes: the page
-        layout's default case must not wait for it)."""
-        return self._preview.peek((_mode(mode), params_key(params)))
-
     # ------------------------------------------------------------------ closed loop
     def prepared(self, params: TlacParams, mode: str = DEFAULT_THRESHOLD_MODE):
         """The TLAC setup of ``params`` with thresholds of ``mode`` (PreparedTlac; the same setup
