@@ -25,11 +25,11 @@ FIGURES = ("replay-summary",)
 def layout(threshold_note: str = "", drawn: list | None = None) -> html.Section:
     """The KPI boxes and the replay figure; ``drawn``: what :func:`update_preview` gives for the
     page's parameter set (else dashes and a placeholder until the callback answers)."""
-    boxes, *figure = drawn if drawn is not None else (kpis(None), None)
+    boxes, figure = (drawn[0], drawn[1:]) if drawn is not None else (kpis(None), None)
     return html.Section(className="preview", children=[
         html.Div(id=Ids.KPI, className="kpis", children=boxes),
         figure_card("replay-summary", "Replay preview: thresholds and predicted derating", threshold_note,
-                    drawn=figure if drawn is not None else None),
+                    drawn=figure),
     ])
 
 

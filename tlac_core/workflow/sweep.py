@@ -8,6 +8,7 @@ run of its set gives, so history and dashboard see the same entries.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import tomllib
 from pathlib import Path
@@ -95,15 +96,11 @@ def sweep(store, grid: list[TlacParams], cases, baseline_setup: Setup, *, execut
     prepared, replay_s = [first.prepared], [first.replay.elapsed_s]
     # the automatic cut-off depends on the threshold runs alone: resolved once for every set
     auto = None if grid[0].cutoff else first.prepared.cutoff
-    filtered: dict = {}  # {id(runs): low-passed estimates} of the last cut-off: sets that share it share them
+    # the low-passed estimates of the two run sets at the last cut-off: sets that share it share them
+    low_passed = functools.lru_cache(maxsize=2)(filtered_estimates)
 
     def statistics(runs, f_c, params):
-        if filtered.get("cutoff") != f_c:
-            filtered.clear()
-            filtered["cutoff"] = f_c
-        if id(runs) not in filtered:
-            filtered[id(runs)] = filtered_estimates(runs, f_c)
-        return detector_statistics(runs, f_c, params.t_bs, params.t_bl, filtered=filtered[id(runs)])
+        return detector_statistics(runs, f_c, params.t_bs, params.t_bl, filtered=low_passed(runs, f_c))
 
     for params in grid[1:]:  # the same baseline and threshold runs: loaded once, not per set
         f_c = params.cutoff or auto

@@ -237,7 +237,11 @@ def test_a_sweep_resolves_the_automatic_cut_off_once_and_keeps_explicit_ones(mon
         return SimpleNamespace(cutoff=f, setup=SimpleNamespace(digest=f"set-{f}", thresholds=None),
                                thresholds=SimpleNamespace(statistics=None))
 
-    thr_runs, base_runs = SimpleNamespace(name="threshold"), SimpleNamespace(name="baseline")
+    class Runs:  # compared by identity, as RunData
+        def __init__(self, name):
+            self.name = name
+
+    thr_runs, base_runs = Runs("threshold"), Runs("baseline")
     filtered = []  # the low-pass of (runs, cut-off): once per cut-off and run set
 
     def run_tlac(store, params, cases, setup, **kw):
