@@ -1,5 +1,3 @@
-"""tlac core: wind, turbine, control, estimation, simulation, store and analysis (no app code)."""
+"""tlac core: wind, turbine, control, estimation, simulation, store and analysis (no app code).
 
-from tlac_core import _numba_cache
-
-_numba_cache.configure()
+numba is imported at the first call of a compiled kernel, not here (see tlac_core._jit)."""

@@ -48,9 +48,9 @@ from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.control import filters
 from tlac_core.control.stage import Signals
 from tlac_core.schema import ConfigError, Params, load_toml, param
@@ -138,14 +138,14 @@ def derated_speed(p: BaselineParams, power_setpoint):
     return out.reshape(a.shape)[()]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def speed_reference(power_setpoint, rated_speed, min_speed):
     """:func:`derated_speed` of one case (scalars, compiled). The cube root is libm's in numpy-driven
     and compiled code alike (numpy's own vectorised cbrt rounds differently, and by CPU)."""
     return min(max(rated_speed * np.cbrt(max(power_setpoint, 0.0)), min_speed), rated_speed)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _speed_references(p_sp, rated_speed, min_speed, out):
     for i in range(p_sp.size):
         out[i] = speed_reference(p_sp[i], rated_speed, min_speed)
@@ -196,14 +196,14 @@ def _kernel_constants(p: BaselineParams, efficiency: float) -> np.ndarray:
                      float(efficiency), p.max_generator_torque, p.full_load_pitch_band, FULL_LOAD_RELEASE_PITCH])
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def ramp(x, a, b):
     """0 at or below ``a``, 1 at or above ``b``, linear between (the DTUWEC build's switch_spline);
     scalars (compiled)."""
     return min(max((x - a) / (b - a), 0.0), 1.0)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _envelope(w, power, w_ref, k, r, w_min, eta, q_max):
     """Partial-load lower and upper limits and the full-load torque Q_full [N m] at speed ``w``."""
     q_full = min(power / (eta * max(w, w_min)), q_max)
@@ -216,7 +216,7 @@ def _envelope(w, power, w_ref, k, r, w_min, eta, q_max):
     return lower, upper, q_full
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _limits_kernel(omega, pitch, min_pitch, latch_in, p_sp, w_ref, c, lower, upper, s_out, latch_out):
     # compiled: ~60 numpy calls per step on a few dozen cases cost more than the law itself
     k, r, w_min, w_rated, p_rated, eta, q_max, band, release = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.control import filters
 from tlac_core.control.baseline import (
     BaselineController,
@@ -73,7 +73,7 @@ class CompiledBaselineController(BaselineController):
         self._write(signals, out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy())
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _interp(x, xp, fp):
     """np.interp for one point (numpy's formula: held beyond the ends, slope x offset + left)."""
     n = xp.size
@@ -92,12 +92,12 @@ def _interp(x, xp, fp):
     return slope * (x - xp[lo]) + fp[lo]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _baseline_kernel(omega_raw, hub_wind, pitch, p_sp, gain, st, par, consts, mp_wind, mp, work, latch, out):
     b0, b1, b2, a1, a2, alpha_w, alpha_p, dt = par[0], par[1], par[2], par[3], par[4], par[5], par[6], par[7]
     dp_max, dq_max, w_min, tki, tkp, pki, pkp, kk1, kk2, max_pitch = (par[8], par[9], par[10], par[11], par[12],

@@ -9,9 +9,9 @@ tests/core/simulation/test_compiled_stages.py cross-checks the two in closed loo
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.control.compiled import _clip, _interp
 from tlac_core.control.stage import Signals
 from tlac_core.control.tlac import SUPERVISOR_CHANNELS, TlacSupervisor
@@ -70,7 +70,7 @@ class CompiledTlacSupervisor(TlacSupervisor):
             signals[name] = out[i]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _window(x, c, buf, moments, row, counters, k, length):
     """RunningWindows.step for case ``c``: updates buf[:, c], moments[row, c] (mean),
     moments[row + 1, c] (m2), counters[k, c] (count), counters[k + 1, c] (pos); returns the
@@ -106,14 +106,14 @@ def _window(x, c, buf, moments, row, counters, k, length):
     return min(count, length)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _psp_law(x, threshold, upper, p_lim):
     span = max(upper - threshold, 1e-12)
     frac = _clip((x - threshold) / span, 0.0, 1.0)
     return 1.0 - (1.0 - p_lim) * frac
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _supervisor_kernel(u_raw, dv_raw, dh_raw, coef, z, short_buf, long_buf, moments, counters, rate_y, long_on,
                        tables, table_size, table_index, par, out):
     n = u_raw.size

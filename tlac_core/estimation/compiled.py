@@ -10,9 +10,9 @@ tests/core/simulation/test_compiled_stages.py cross-checks the two in closed loo
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.control import filters
 from tlac_core.control.compiled import _interp
 from tlac_core.control.stage import Signals
@@ -82,7 +82,7 @@ class CompiledWindEstimator:
             signals[name] = out[i]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _bilinear1(table, fi, fj):
     """tables._bilinear for one point."""
     ni, nj = table.shape
@@ -94,7 +94,7 @@ def _bilinear1(table, fi, fj):
             + a * ((1 - b) * table[i + 1, j] + b * table[i + 1, j + 1]))
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _estimator_kernel(m1, m2, m3, pitch, omega, azimuth, q_gen, state, par, thrust, torque, meta, r_eq_wind, r_eq,
                       cal_ws, off_u, off_v, off_h, gain, phase, flags, out):
     alpha, b0, b1, b2, a1, a2, dt = par[0], par[1], par[2], par[3], par[4], par[5], par[6]

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.turbine.steady import CoefficientTables
 
 __all__ = ["InverseTable", "inverse_table", "interp_uniform_2d", "EstimatorTables", "estimator_tables"]
@@ -44,7 +44,7 @@ def interp_uniform_2d(table: np.ndarray, fi: np.ndarray, fj: np.ndarray) -> np.n
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _bilinear(table, fi, fj, out):
     # compiled: called every step of the simulation for every blade (numpy spent ~40 us per
     # call on the fancy indexing of a few hundred points)

@@ -30,9 +30,9 @@ they part when they first derate.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.control.compiled import CompiledBaselineController, _baseline_kernel
 from tlac_core.control.compiled_tlac import CompiledTlacSupervisor, _supervisor_kernel
 from tlac_core.control.stage import Signals, Stage
@@ -42,7 +42,7 @@ from tlac_core.simulation.recorder import Recorder, record
 
 __all__ = ["CompiledLoop"]
 
-_jit = numba.njit(cache=True, nogil=True)
+_jit = njit(cache=True, nogil=True)
 
 
 @_jit

@@ -19,9 +19,9 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.turbine import model as _model
 from tlac_core.turbine.model import TurbineModel
 from tlac_core.wind import field as _field
@@ -29,7 +29,7 @@ from tlac_core.wind.field import WindField
 
 __all__ = ["CompiledPlant"]
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_jit = njit(cache=True, nogil=True, error_model="numpy")
 _positions = _model._positions_kernel
 _derivatives = _model._derivative_kernel
 _channels = _model._channels_kernel

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.turbine.sensors import WRAPPED_CHANNELS
 
 __all__ = ["Recorder", "record"]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def record(step, values, rows, acc, weight, edges, has_edge, d):
     """Add rows ``rows`` of ``values`` (n_rows, n_cases), the samples of integration step
     ``step``, to the accumulators ``acc`` (n_out, len(rows), n_cases) and ``weight`` (n_out);

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from tlac_core import _jit
 from tlac_core.config import Case
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError, to_dict
@@ -114,8 +115,10 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
 
 def _worker_ready() -> None:
     """Pool initializer. Unpickling it in a new process imports this module, the engine and the
-    kernels' modules (see :func:`process_pool`); and a watchdog ends the worker once its parent is
-    gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever)."""
+    kernels' modules, and it imports numba (see :func:`process_pool`; tlac_core defers numba to
+    its first kernel call, :mod:`tlac_core._jit`); and a watchdog ends the worker once its parent
+    is gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever)."""
+    _jit.activate()
     spawner = multiprocessing.parent_process()  # its pid was recorded at the spawn (the parent may be gone now)
     parent = spawner.pid if spawner is not None else os.getppid()
 
@@ -128,8 +131,8 @@ def _worker_ready() -> None:
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` spawned processes, started now: each imports the simulation (about
-    0.5 s) while the caller still sets up its run, instead of after its first submit."""
+    """A pool of ``workers`` spawned processes, started now: each imports the simulation and numba
+    (about 0.8 s) while the caller still sets up its run, instead of after its first submit."""
     ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_ready)
     for _ in range(workers):  # one process is spawned per submit that finds no idle worker
         ex.submit(int)

@@ -27,9 +27,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.turbine.definition import TurbineDefinition
 
 __all__ = [
@@ -54,7 +54,7 @@ OYE_K = 0.6
 #: Glauert's correction applies above this axial induction factor.
 A_CRITICAL = 1.0 / 3.0
 
-jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+jit = njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,11 +14,9 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-import numba
 import numpy as np
-from numba import types
-from numba.extending import intrinsic
 
+from tlac_core._jit import deferred, njit
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
@@ -228,15 +226,30 @@ def _zero_box(box: BoxConfig) -> np.ndarray:
     return component_view(np.zeros((box.nx, box.ny, box.nz, 3), np.float32))
 
 
-@intrinsic
-def _float32_at(typingctx, address):
-    """The float32 pointer at integer ``address`` (a box's data address, see WindField)."""
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
-    return types.CPointer(types.float32)(types.intp), codegen
+def _float32_at_intrinsic():
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _float32_at(typingctx, address):
+        """The float32 pointer at integer ``address`` (a box's data address, see WindField)."""
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+        return types.CPointer(types.float32)(types.intp), codegen
+    return _float32_at
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _carray():
+    from numba import carray
+
+    return carray
+
+
+_float32_at = deferred(_float32_at_intrinsic)
+_as_array = deferred(_carray)  # numba.carray: an array over a pointer, in compiled code
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _case_terms(row, t):
     """(gust [m/s], delta_v [1/s], delta_h [1/s]) of one row of a deterministic_table at time ``t``
     [s]: tlac_core.wind.deterministic.deterministic_terms, compiled (here, beside the kernel that
@@ -255,7 +268,7 @@ def _case_terms(row, t):
     return g, dv, dh
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
     """Component ``k`` of the trilinear sum over the cell's eight corners (weights a.. on the
     plane ix, b.. on jx; the digits are the y and z offsets)."""
@@ -264,7 +277,7 @@ def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
             + nodes[jx, iy + 1, iz, k] * b10 + nodes[jx, iy + 1, iz + 1, k] * b11)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
                    det, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
@@ -277,7 +290,7 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
     y_hi = (ny - 1) * (1.0 - 1e-12)
     z_hi = (nz - 1) * (1.0 - 1e-12)
     for c in range(x.shape[0]):
-        nodes = numba.carray(_float32_at(box_address[box_index[c]]), (nx, ny, nz, 3))
+        nodes = _as_array(_float32_at(box_address[box_index[c]]), (nx, ny, nz, 3))
         ct, st = cos_t[c], sin_t[c]
         dxc = dx[c]
         shift = speed[c] * t[c] / dxc

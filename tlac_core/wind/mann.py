@@ -27,9 +27,9 @@ from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.config import BoxConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind.iec import mann_length_scale
@@ -219,7 +219,7 @@ def variance_ratio(k1, length_scale: float, gamma: float, dy: float, dz: float) 
     return np.stack([np.interp(x, xt, ratio[1:, i]) for i in range(3)], axis=-1)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _mix(amp, noise, out):
     """out[i, a, j, l] = sum_m amp[a, i, m, j, l] noise[a, m, j, l] (one k1 chunk, no temporaries)."""
     for a in range(amp.shape[0]):

@@ -20,9 +20,9 @@ import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
-import numba
 import numpy as np
 
+from tlac_core._jit import njit
 from tlac_core.schema import ConfigError
 from tlac_core.wind.deterministic import deterministic_terms
 
@@ -138,7 +138,7 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
     return cache[radius]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _fit_planes(nodes, points, wmat, out):
     """out[c, i, :] = sum over k of nodes[i, points[k], c] wmat[k, :] for c = 0, 1 (u, v) in
     float64, in a fixed order; ``nodes`` (nx, ny nz, 3) node-major."""
