@@ -8,6 +8,7 @@ Serves on 127.0.0.1:8050 with debug off. Another interface only with an explicit
 from __future__ import annotations
 
 import argparse
+import gc
 import logging
 import signal
 import sys
@@ -69,8 +70,12 @@ def run(args) -> int:
         settings = AppSettings.from_args(args)
     except SettingsError as err:
         raise CliError(str(err)) from None
-    from app.main import create_app
-
+    gc.disable()  # the imports leave ~125,000 lasting objects: collecting as they come cost 60-80 ms of the start
+    try:
+        from app.main import create_app
+    finally:
+        gc.freeze()  # later collections leave them alone too
+        gc.enable()
     app = create_app(settings)  # starts the warm-up (a thread started before the imports slows them)
     if not settings.debug:
         # werkzeug's banner says "development server"; we serve it on loopback for one engineer
