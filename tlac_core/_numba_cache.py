@@ -5,7 +5,8 @@ of other files (the compiled step calls the model's and the field's; the model's
 the aerodynamics of aero.py) would keep stale machine code after those change. So the cache
 lives in a directory named by a digest of every tlac_core module that uses numba: a change to
 any of them starts a fresh cache (and the others are removed). It must be set before the first
-``@njit(cache=True)`` decoration, which is why ``tlac_core/__init__.py`` calls it.
+cached dispatcher is made, which is why :func:`tlac_core._jit.activate` calls it before it
+builds the kernels.
 """
 
 from __future__ import annotations
