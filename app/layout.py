@@ -23,7 +23,7 @@ from app.views import (
     separation,
     url_state,
 )
-from app.views.case_picker import initial_case
+from app.views.case_picker import default_case
 from app.views.panel import params_store
 
 __all__ = ["shell", "TABS"]
@@ -88,10 +88,8 @@ def shell(actx, settle: bool = True) -> html.Div:
     ready = missing == 0
     baseline = {"ready": ready, "missing": missing, "total": total}
     params = params_store(check_params(default_values()).params)
-    case = None
-    if settle and ready:
-        case = initial_case(svc)
-        case = 0 if case is None else case  # the figures then say why nothing can be shown
+    # the pickers' start (0 when the runs cannot say: the figures then tell why)
+    case = default_case(svc) if settle and ready else None
     tabs = dcc.Tabs(id=Ids.TABS, value=FIRST_TAB, className="tabs", children=[
         dcc.Tab(label=label, value=value, children=[imported.tab_note(value),
                                                     build(svc, case) if value in CASE_TABS else build(svc)],
