@@ -22,11 +22,13 @@ and the progress moves per finished batch, as before.
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures
 import contextlib
 import math
 import multiprocessing
 import os
+import sys
 import tempfile
 import threading
 import time
@@ -117,8 +119,10 @@ def _worker_ready() -> None:
     """Pool initializer. Unpickling it in a new process imports this module, the engine and the
     kernels' modules, and it imports numba (see :func:`process_pool`; tlac_core defers numba to
     its first kernel call, :mod:`tlac_core._jit`); and a watchdog ends the worker once its parent
-    is gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever)."""
+    is gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever).
+    At the pool's shutdown the worker ends without the interpreter's teardown (:func:`_exit_now`)."""
     _jit.activate()
+    atexit.register(_exit_now)  # after numba's own handlers: it runs first, and they never do
     spawner = multiprocessing.parent_process()  # its pid was recorded at the spawn (the parent may be gone now)
     parent = spawner.pid if spawner is not None else os.getppid()
 
@@ -128,6 +132,18 @@ def _worker_ready() -> None:
         os._exit(0)
 
     threading.Thread(target=watch, name="tlac-parent-watch", daemon=True).start()
+
+
+def _exit_now() -> None:
+    """A worker's exit once its pool has shut it down (an atexit handler): stdio flushed, then
+    ``os._exit``. The teardown it skips (every module and object of numba, llvmlite and numpy
+    freed; their exit handlers) took 0.25-0.5 s per worker, and the pool's shutdown, the end of
+    every command, waits for its workers. A worker holds nothing to save at that point: its
+    results are back in the parent, and its progress files are written whole when reported."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(0)
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:

@@ -31,3 +31,31 @@ def test_the_workers_start_with_the_pool_and_end_when_the_parent_is_killed(tmp_p
     for p in alive:
         psutil.Process(p).kill()
     assert alive == []
+
+
+TEARDOWN_SCRIPT = """
+import sys
+from tlac_core.simulation.runner import process_pool
+WITNESS = '''
+import json
+class Witness:  # its __del__ runs when the interpreter tears the json module down
+    def __del__(self, path=%r, open=open):
+        with open(path, "w") as fh:
+            fh.write("torn down")
+json.tlac_witness = Witness()
+'''
+with process_pool(1) as ex:
+    ex.submit(exec, WITNESS % sys.argv[1]).result()
+print("shut down")
+"""
+
+
+def test_a_worker_ends_without_the_interpreters_teardown_at_the_pools_shutdown(tmp_path):
+    """The teardown of a worker's modules (numba, llvmlite, numpy) took 0.25-0.5 s, and every
+    command waits for it at the pool's shutdown: the worker's exit skips it. An object of the
+    worker's whose finaliser would run in the teardown is the witness."""
+    marker = tmp_path / "witness"
+    out = subprocess.run([sys.executable, "-c", TEARDOWN_SCRIPT, str(marker)], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "shut down"
+    assert not marker.exists()
