@@ -20,7 +20,7 @@ from tlac_core._jit import deferred, njit
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
-from tlac_core.wind.boxes import case_boxes, component_view, node_major
+from tlac_core.wind.boxes import box_path, case_boxes, case_seed, component_view, node_major
 from tlac_core.wind.deterministic import ALPHA, N_TERMS, deterministic_table
 
 __all__ = ["WindField"]
@@ -56,7 +56,9 @@ class WindField:
     [m] (shape (n,); default ``box.dx`` for all). ``deterministic`` (optional, shape
     (n, N_TERMS), from :func:`tlac_core.wind.deterministic.deterministic_table`) adds per case a
     profile exponent (overriding ``shear_exponent``), linear shears and the IEC EOG/EWS events
-    to the mean wind.
+    to the mean wind. ``box_files`` (optional, one per box, each a path or None) names the cache
+    file a box was read from: derived data of the box may be cached beside it
+    (:func:`tlac_core.wind.rotor_average.rotor_average` keeps its plane fits there).
 
     The boxes are not copied: the field keeps the arrays it is given (for cached boxes, the
     read-only memory maps of the cache files, so a batch's boxes are page-cache pages shared by
@@ -67,7 +69,7 @@ class WindField:
     """
 
     def __init__(self, boxes, box: BoxConfig, box_index, wind_speed, sigma_u, direction,
-                 hub_height: float, shear_exponent: float = 0.2, dx=None, deterministic=None):
+                 hub_height: float, shear_exponent: float = 0.2, dx=None, deterministic=None, box_files=None):
         self.box = box
         bi = np.asarray(box_index)
         n = bi.shape[0] if bi.ndim == 1 else -1
@@ -98,6 +100,10 @@ class WindField:
         if bi.min() < 0 or bi.max() >= nb:
             raise ConfigError("box_index", box_index, f"integers >= 0 and < {nb} (the number of boxes)")
         self.box_index = bi.astype(np.intp)
+        files = [None] * nb if box_files is None else [None if f is None else Path(f) for f in box_files]
+        if len(files) != nb:
+            raise ConfigError("box_files", f"{len(files)} entries", f"one per box ({nb})")
+        self.box_files: list[Path | None] = files
         self.n_cases = n
         shape = (3, box.nx, box.ny, box.nz)
         self._boxes: list[np.ndarray] = []  # node-major (nx, ny, nz, 3) float32, C-ordered
@@ -152,18 +158,22 @@ class WindField:
             # a case that appears more than once (one case under several controllers) has one box
             sub = list(dict.fromkeys(cases[i] for i in turbulent))
             sources = [None] * len(sub)
+            files: list[Path | None] = [None] * len(sub)
             spacing = {}
             for j, resolved, arr in case_boxes(sub, box, hub_height, cache_dir):
                 spacing[sub[j]] = (j, resolved.dx)
                 sources[j] = arr  # a memory map of the cache file (in memory when it could not be cached)
+                if isinstance(arr, np.memmap):
+                    files[j] = box_path(resolved, case_seed(sub[j]), hub_height, cache_dir)
             for i in turbulent:
                 index[i], dx[i] = spacing[cases[i]]
             if len(turbulent) < len(cases):  # the deterministic cases of a mixed batch share one zero box
                 sources.append(_zero_box(box))
+                files.append(None)
                 index[[i for i, c in enumerate(cases) if c.deterministic]] = len(sources) - 1
         return cls(sources, box, index, [c.wind_speed for c in cases],
                    [0.0 if c.deterministic else iec.case_sigma(c) for c in cases], [c.direction for c in cases],
-                   hub_height, site.shear_exponent, dx=dx, deterministic=det)
+                   hub_height, site.shear_exponent, dx=dx, deterministic=det, box_files=files if turbulent else None)
 
     # -- geometry ---------------------------------------------------------------------------
 

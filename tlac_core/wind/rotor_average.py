@@ -14,15 +14,18 @@ u_r = u_w cos theta - v_w sin theta.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
 import weakref
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from tlac_core._jit import njit
+from tlac_core.paths import write_atomically
 from tlac_core.schema import ConfigError
 from tlac_core.wind.deterministic import deterministic_terms
 
@@ -112,11 +115,42 @@ def disk_mask(y, z, radius: float) -> np.ndarray:
 
 _PLANE_FITS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # field -> {radius: fits}
 
+#: Tag of the plane fits kept beside a cached box (a change of their computation changes it).
+PLANE_FIT_VERSION = 1
+
+
+def _fits_path(box_file: Path, radius: float) -> Path:
+    """Where the plane fits of the box cached in ``box_file`` over the disk of ``radius`` [m] are
+    kept: beside it. The box file's name holds its content key, so the fits stay its fits."""
+    return box_file.with_name(f"{box_file.stem}.planes-r{radius!r}-v{PLANE_FIT_VERSION}.npy")
+
+
+def _box_plane_fits(field: WindField, b: int, points: np.ndarray, wmat: np.ndarray, radius: float) -> np.ndarray:
+    """The fits (2, nx, 3) of box ``b``'s planes: read from beside its cache file, else computed
+    (and kept there when the box has a file). They are 0.06 CPU-s a box, against the whole loop's
+    1.2 CPU-s of a case; every run of a case (a sweep's sets, each TLAC run) needs them again."""
+    nx = field.box.nx
+    box_file = field.box_files[b]
+    path = None if box_file is None else _fits_path(box_file, radius)
+    if path is not None:
+        with contextlib.suppress(OSError, ValueError, EOFError):
+            kept = np.load(path, allow_pickle=False)
+            if kept.dtype == np.float64 and kept.shape == (2, nx, 3) and np.all(np.isfinite(kept)):
+                return kept
+    fits = np.empty((2, nx, 3))
+    # compiled, not BLAS: a threaded sgemm sums in an order that depends on its thread
+    # count, and runs of one case must agree bit for bit on every executor
+    _fit_planes(field.node_box(b).reshape(nx, -1, 3), points, wmat, fits)
+    if path is not None:
+        with contextlib.suppress(OSError):  # a read-only cache: computed each time
+            write_atomically(path, lambda fh: np.save(fh, fits, allow_pickle=False))
+    return fits
+
 
 def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Per unit box and x-plane, the fit (3 coefficients) of its u and v over the disk nodes:
     (n_boxes, 2, nx, 3); and the fit of each case's mean-profile shape (n_cases, 3). Cached on
-    the field."""
+    the field, and each box's plane fits beside its cache file."""
     cache = _PLANE_FITS.setdefault(field, {})
     if radius in cache:
         return cache[radius]
@@ -125,12 +159,7 @@ def _plane_fits(field: WindField, radius: float) -> tuple[np.ndarray, np.ndarray
     w = linear_shear_weights(y[:, None], z[None, :], mask)
     points = np.flatnonzero(mask)  # the weights are exactly 0 elsewhere: skipping them changes no bit
     wmat = np.ascontiguousarray(w.reshape(3, -1).T[points])  # (n_points, 3)
-    nx = field.box.nx
-    fits = np.empty((field.n_boxes, 2, nx, 3))
-    for b in range(field.n_boxes):
-        # compiled, not BLAS: a threaded sgemm sums in an order that depends on its thread
-        # count, and runs of one case must agree bit for bit on every executor
-        _fit_planes(field.node_box(b).reshape(nx, -1, 3), points, wmat, fits[b])
+    fits = np.stack([_box_plane_fits(field, b, points, wmat, radius) for b in range(field.n_boxes)])
     zz = np.broadcast_to(z[None, :], mask.shape)
     mean_fit = np.stack([np.tensordot(w, field.profile_factor(zz, c), axes=([1, 2], [0, 1]))
                          for c in range(field.n_cases)])

@@ -210,6 +210,8 @@ def test_bad_construction_input():
         WindField(boxes, BOX, np.array([0]), [10.0], [1.0], [0.0], -1.0)
     with pytest.raises(ConfigError, match="boxes"):
         WindField(boxes[:, :, :32], BOX, np.array([0]), [10.0], [1.0], [0.0], ZH)
+    with pytest.raises(ConfigError, match="box_files"):
+        WindField(boxes, BOX, np.array([0]), [10.0], [1.0], [0.0], ZH, box_files=[None, None])
 
 
 def test_for_cases_scales_by_iec_sigma_and_gives_each_case_its_box(tmp_path, monkeypatch):

@@ -115,3 +115,49 @@ def test_bad_radius_and_degenerate_mask():
             rotor_average(f, np.array([0.0]), bad)
     with pytest.raises(ConfigError, match="mask"):
         fit_linear_shear(np.ones(4), np.array([0.0, 1, 2, 3]), np.zeros(4))
+
+
+def test_the_plane_fits_are_kept_beside_each_cached_box_and_read_back_bit_for_bit(tmp_path, monkeypatch):
+    """A field of cached boxes knows their files; the rotor average keeps each box's plane fits
+    beside its file, and a later field of the same cases reads them instead of fitting again,
+    with the same numbers bit for bit. A damaged fits file is fitted again and replaced; boxes
+    without a file (given as arrays) are fitted each time."""
+    import sys
+
+    from tlac_core.config import Case, SiteConfig
+
+    ra_mod = sys.modules["tlac_core.wind.rotor_average"]  # (the package's name is the function's)
+
+    box = BoxConfig(nx=128, ny=8, nz=8, ny_domain=16, nz_domain=16, dy=4.0, dz=4.0)
+    cases = [Case(model=m, wind_speed=v, seed=3, direction=math.radians(d), duration=20.0, transient=5.0)
+             for m, v, d in [("NTM", 10.0, 0), ("ETM", 12.0, 8)]]
+    times = np.linspace(0.0, 20.0, 41)
+    first = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    assert all(p is not None and p.exists() for p in first.box_files)
+    want = rotor_average(first, times, 10.0)
+    kept = sorted(tmp_path.rglob("*.planes-*.npy"))
+    assert len(kept) == 2
+
+    def no_fitting(*a, **k):
+        raise AssertionError("fitted again")
+
+    monkeypatch.setattr(ra_mod, "_fit_planes", no_fitting)
+    again = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    for got, exp in zip(rotor_average(again, times, 10.0), want, strict=True):
+        assert np.array_equal(got, exp)
+    with pytest.raises(AssertionError, match="fitted again"):  # another radius: other fits
+        rotor_average(again, times, 9.0)
+    monkeypatch.undo()
+
+    np.save(kept[0], np.zeros((2, box.nx - 1, 3)))  # a damaged file: another shape
+    kept[1].write_bytes(b"not an array")
+    third = WindField.for_cases(cases, box, SiteConfig(), 119.0, tmp_path, rotor_diameter=20.0)
+    for got, exp in zip(rotor_average(third, times, 10.0), want, strict=True):
+        assert np.array_equal(got, exp)
+    assert all(np.load(k).shape == (2, box.nx, 3) for k in kept)
+    units = np.stack([np.stack([first.unit_component(b, c) for c in range(3)]) for b in range(2)])
+    arrays = WindField(units, first.box, first.box_index, first.wind_speed, first.sigma_u, first.direction, 119.0,
+                       0.2, dx=first.dx, deterministic=first.deterministic)
+    assert arrays.box_files == [None, None]
+    for got, exp in zip(rotor_average(arrays, times, 10.0), want, strict=True):
+        assert np.array_equal(got, exp)
