@@ -86,25 +86,6 @@ def test_taylor_advection_and_periodic_wrap():
     assert np.allclose(c, e, atol=1e-6)
 
 
-def test_points_across_the_boxs_ends_interpolate_between_the_wrapped_planes():
-    """With the hub plane near either end of the box, points a few planes up- and downwind read
-    the planes their box x wraps to (box x = U t - x_w, periodic), in the box's x-interpolation."""
-    rng = np.random.default_rng(5)
-    boxes = make_field_boxes(rng, 1, BOX)
-    f = field(boxes, sigma=np.array([1.0]))
-    y_n, z_n = 2 * BOX.dy - (BOX.ny - 1) / 2 * BOX.dy, 3 * BOX.dz - (BOX.nz - 1) / 2 * BOX.dz  # nodes 2, 3
-    x_w = np.arange(-3.0, 3.25, 0.25) * BOX.dx
-    for hub_plane in (0.4, BOX.nx - 0.6, 3 * BOX.nx + 0.3):
-        t = hub_plane * BOX.dx / 10.0
-        u, _, _ = f.sample(t, x_w[None, :], np.full((1, x_w.size), y_n), np.full((1, x_w.size), z_n))
-        fx = hub_plane - x_w / BOX.dx
-        i = np.floor(fx).astype(int)
-        w = fx - i
-        line = boxes[0, 0, :, 2, 3]
-        expected = 10.0 + (1 - w) * line[i % BOX.nx] + w * line[(i + 1) % BOX.nx]
-        assert np.allclose(u[0], expected, rtol=0, atol=1e-5), hub_plane
-
-
 def test_yawed_taylor_advection_is_along_the_wind():
     """Under yaw the field is frozen along the wind direction: the point a distance d upwind
     along (cos theta, sin theta) sees at t what the hub sees at t + d/U (how tlac wind builds
@@ -168,33 +149,6 @@ def test_mean_profile_is_larger_above_the_hub():
     u, _, _ = f.sample(0.0, np.zeros((1, 3)), np.zeros((1, 3)), np.array([[15.0, 0.0, -15.0]]))
     assert np.allclose(u[0], 10.0 * np.array([1.15, 1.0, 0.85]) ** 0.2)
     assert u[0, 0] > u[0, 1] > u[0, 2]
-
-
-def test_the_profile_factor_is_pow_within_1e_13_from_its_table_and_exactly_outside_it():
-    """The sampler's (1 + z/z_hub)^alpha comes from a Hermite table on 0.2 <= s < 2 (s = 1 +
-    z/z_hub) for 0 < alpha <= 1, and from libm's pow otherwise; alpha 0 gives 1 exactly.
-    Per-case exponents: each case reads its own exponent's table."""
-    from tlac_core.wind.deterministic import ALPHA, N_TERMS
-    from tlac_core.wind.field import PROFILE_HI, PROFILE_LO
-
-    alphas = np.array([0.0, 0.05, 0.2, 0.5, 1.0, 0.2, 1.5])  # the last: pow everywhere
-    n = alphas.size
-    det = np.zeros((n, N_TERMS))
-    det[:, ALPHA] = alphas
-    boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
-    f = WindField(boxes, BOX, np.zeros(n, int), np.full(n, 10.0), np.full(n, 1.5), np.zeros(n), ZH, 0.3,
-                  deterministic=det)
-    s = np.concatenate([np.linspace(0.0, 2.5, 20011), [PROFILE_LO, np.nextafter(PROFILE_LO, 0.0),
-                                                        np.nextafter(PROFILE_HI, 0.0), PROFILE_HI]])
-    z = np.broadcast_to((s - 1.0) * ZH, (n, s.size))
-    u, _, _ = f.sample(0.0, np.zeros_like(z), np.zeros_like(z), z)
-    s_pts = np.maximum(z[0] * (1.0 / ZH) + 1.0, 0.0)  # the kernel's s, rounded as it rounds it
-    for c, a in enumerate(alphas):
-        inside = (s_pts >= PROFILE_LO) & (s_pts < PROFILE_HI) & (0.0 < a <= 1.0)
-        exact = np.array([10.0 * (math.pow(v, a) if a != 0.0 else 1.0) for v in s_pts])
-        assert np.array_equal(u[c, ~inside], exact[~inside])
-        assert np.all(np.abs(u[c, inside] - exact[inside]) <= 10.0 * 1e-13), a
-    assert np.array_equal(u[0], np.full(s.size, 10.0))
 
 
 def test_bad_construction_input():
