@@ -86,6 +86,25 @@ def test_taylor_advection_and_periodic_wrap():
     assert np.allclose(c, e, atol=1e-6)
 
 
+def test_points_across_the_boxs_ends_interpolate_between_the_wrapped_planes():
+    """With the hub plane near either end of the box, points a few planes up- and downwind read
+    the planes their box x wraps to (box x = U t - x_w, periodic), in the box's x-interpolation."""
+    rng = np.random.default_rng(5)
+    boxes = make_field_boxes(rng, 1, BOX)
+    f = field(boxes, sigma=np.array([1.0]))
+    y_n, z_n = 2 * BOX.dy - (BOX.ny - 1) / 2 * BOX.dy, 3 * BOX.dz - (BOX.nz - 1) / 2 * BOX.dz  # nodes 2, 3
+    x_w = np.arange(-3.0, 3.25, 0.25) * BOX.dx
+    for hub_plane in (0.4, BOX.nx - 0.6, 3 * BOX.nx + 0.3):
+        t = hub_plane * BOX.dx / 10.0
+        u, _, _ = f.sample(t, x_w[None, :], np.full((1, x_w.size), y_n), np.full((1, x_w.size), z_n))
+        fx = hub_plane - x_w / BOX.dx
+        i = np.floor(fx).astype(int)
+        w = fx - i
+        line = boxes[0, 0, :, 2, 3]
+        expected = 10.0 + (1 - w) * line[i % BOX.nx] + w * line[(i + 1) % BOX.nx]
+        assert np.allclose(u[0], expected, rtol=0, atol=1e-5), hub_plane
+
+
 def test_yawed_taylor_advection_is_along_the_wind():
     """Under yaw the field is frozen along the wind direction: the point a distance d upwind
     along (cos theta, sin theta) sees at t what the hub sees at t + d/U (how tlac wind builds
