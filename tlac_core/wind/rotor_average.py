@@ -127,8 +127,8 @@ def _fits_path(box_file: Path, radius: float) -> Path:
 
 def _box_plane_fits(field: WindField, b: int, points: np.ndarray, wmat: np.ndarray, radius: float) -> np.ndarray:
     """The fits (2, nx, 3) of box ``b``'s planes: read from beside its cache file, else computed
-    (and kept there when the box has a file). They are 0.06 CPU-s a box, against the whole loop's
-    1.2 CPU-s of a case; every run of a case (a sweep's sets, each TLAC run) needs them again."""
+    (and kept there when the box has a file): 0.02-0.06 CPU-s a box, which every run of its case
+    (each TLAC run, a sweep's sets) paid again, against 1 ms to read them."""
     nx = field.box.nx
     box_file = field.box_files[b]
     path = None if box_file is None else _fits_path(box_file, radius)
