@@ -20,7 +20,7 @@ from tlac_core._jit import deferred, njit
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
 from tlac_core.wind import iec
-from tlac_core.wind.boxes import box_path, case_boxes, case_seed, component_view, node_major
+from tlac_core.wind.boxes import case_boxes, component_view, node_major
 from tlac_core.wind.deterministic import ALPHA, N_TERMS, deterministic_table
 
 __all__ = ["WindField"]
@@ -159,8 +159,8 @@ class WindField:
             for j, resolved, arr in case_boxes(sub, box, hub_height, cache_dir):
                 spacing[sub[j]] = (j, resolved.dx)
                 sources[j] = arr  # a memory map of the cache file (in memory when it could not be cached)
-                if isinstance(arr, np.memmap):
-                    files[j] = box_path(resolved, case_seed(sub[j]), hub_height, cache_dir)
+                if isinstance(arr, np.memmap):  # a view of the cache file, which it names
+                    files[j] = Path(arr.filename)
             for i in turbulent:
                 index[i], dx[i] = spacing[cases[i]]
             if len(turbulent) < len(cases):  # the deterministic cases of a mixed batch share one zero box
