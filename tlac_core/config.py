@@ -251,6 +251,9 @@ class SimulationConfig(Params):
 
     dt: float = param(0.05, unit="s", help="fixed integration and controller step", lo=0.005, hi=0.1)
     output_dt: float = param(0.1, unit="s", help="stored sample interval (anti-aliased)", lo=0.005, hi=1.0)
+    integrator: str = param("rk3", help="the plant's Runge-Kutta scheme: Kutta's third order (rk3: three derivative "
+                                        "evaluations a step, the step start's measurement one of them) or the "
+                                        "classical fourth order (rk4: four)", choices=("rk3", "rk4"))
 
     def _check(self) -> None:
         ratio = self.output_dt / self.dt

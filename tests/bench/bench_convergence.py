@@ -1,16 +1,20 @@
-"""Time-step convergence study: dt 0.1 / 0.05 / 0.025 s against the finest step.
+"""Time-step convergence study: dt 0.1 / 0.05 s with the classical RK4 and with Kutta's third order,
+against the finest step (dt 0.025 s, RK4).
 
 Cases: the reference set's seeds 1, 3 and 5 (one per direction block): NTM and ETM at 10, 12 and
 14 m/s, 18 cases x 700 s, statistics over the 600 s after the 100 s transient. The controller,
 the estimator and the supervisor run once per integration step (at 1/dt: 10, 20, 40 Hz), their
-filters designed for that step. Per step: a baseline run, TLAC thresholds fitted in-sample on
-it (default parameters), and the TLAC closed loop. The estimator runs without its calibration
-(fitted for one step only; the same raw estimator at every step).
+filters designed for that step. The integrator (``SimulationConfig.integrator``): rk4, four
+derivative evaluations a step, or rk3, three. Per variant: a baseline run, TLAC thresholds
+fitted in-sample on it (default parameters), and the TLAC closed loop. The estimator runs
+without its calibration (fitted for one setting only; the same raw estimator in every variant).
 
 Printed: per (channel, statistic) the error of the set average against dt = 0.025 s (the worst
 single case in brackets), for the baseline and the TLAC runs, and the TLAC outcome (energy loss,
 time derated, change of the mean 10-minute tower-bottom maximum) in percentage points. Criterion
-of a step: every set-average figure within 1 %, every outcome within 1 percentage point.
+of a variant: every set-average figure within 1 %, and every outcome within 1 % of its reference
+value (of max(|value|, 1 percentage point), for an outcome near 0). The chosen variant is the
+cheapest that meets it: the largest step, then the third order.
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ from tlac_core.store import Store
 from tlac_core.wind.boxes import case_boxes
 from tlac_core.workflow.tlac import run_tlac
 
-STEPS = (0.1, 0.05, 0.025)
+#: (dt [s], integrator); the first is the reference
+VARIANTS = ((0.025, "rk4"), (0.1, "rk4"), (0.1, "rk3"), (0.05, "rk4"), (0.05, "rk3"))
 SEEDS = (1, 3, 5)
 TRANSIENT = 100.0
 TOLERANCE = 0.01  # of a figure; outcomes: percentage points / 100
@@ -53,27 +58,36 @@ def _outcome(base, tlac, keep) -> dict[str, float]:
             "tower_max_change_pct": float(100.0 * (m_t / m_b - 1.0))}
 
 
-def run_step(dt: float, root: str) -> dict:
-    """Baseline and TLAC runs of the study cases at ``dt``; their statistics and the outcome."""
+def label(variant) -> str:
+    dt, integrator = variant
+    return f"dt {dt:g} s {integrator}"
+
+
+def run_variant(variant, root: str) -> dict:
+    """Baseline and TLAC runs of the study cases at ``variant`` (dt, integrator); their statistics
+    and the outcome."""
+    dt, integrator = variant
     raw = default_setup().estimator.replace(calibrate=False)
-    setup = default_setup(sim=SimulationConfig(dt=dt), estimator=raw)
+    setup = default_setup(sim=SimulationConfig(dt=dt, integrator=integrator), estimator=raw)
     cases = study_cases()
     t0 = time.perf_counter()
-    run = run_tlac(Store(Path(root) / f"dt{dt:g}"), TlacParams(), cases, setup, thresholds="in-sample",
-                   cache_dir=resolve_cache_dir(None))
+    store = Store(Path(root) / f"dt{dt:g}-{integrator}")
+    run = run_tlac(store, TlacParams(), cases, setup, thresholds="in-sample", cache_dir=resolve_cache_dir(None))
     wall = time.perf_counter() - t0
     keep = run.baseline.time >= TRANSIENT
-    return {"dt": dt, "wall_s": wall,
+    return {"variant": tuple(variant), "wall_s": wall,
             "baseline": statistics(run.baseline.time, run.baseline.channels, TRANSIENT),
             "tlac": statistics(run.tlac.time, run.tlac.channels, TRANSIENT),
             "outcome": _outcome(run.baseline, run.tlac, keep)}
 
 
-def meets(result: dict, ref: dict) -> tuple[bool, float, float]:
-    """(criterion met, largest set-average error, largest outcome difference [pp])."""
+def meets(result: dict, ref: dict) -> tuple[bool, float, float, float]:
+    """(criterion met, largest set-average error, largest outcome difference [pp], largest
+    relative outcome difference)."""
     errs = [max(relative_errors(result[k], ref[k]).set.values()) for k in ("baseline", "tlac")]
-    pp = max(abs(result["outcome"][k] - ref["outcome"][k]) for k in ref["outcome"])
-    return max(errs) <= TOLERANCE and pp <= 100 * TOLERANCE, max(errs), pp
+    diff = {k: abs(result["outcome"][k] - v) for k, v in ref["outcome"].items()}
+    rel = max(d / max(abs(ref["outcome"][k]), 1.0) for k, d in diff.items())
+    return max(errs) <= TOLERANCE and rel <= TOLERANCE, max(errs), max(diff.values()), rel
 
 
 def main() -> dict:
@@ -84,28 +98,32 @@ def main() -> dict:
     print(f"boxes ready in {time.perf_counter() - t0:.0f} s", flush=True)
     with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(
             2, mp_context=multiprocessing.get_context("spawn")) as ex:
-        results = {r["dt"]: r for r in ex.map(run_step, sorted(STEPS), [tmp] * len(STEPS))}
-    ref = results[min(STEPS)]
-    coarse = [dt for dt in sorted(STEPS, reverse=True) if dt != min(STEPS)]
-    comps = {dt: {k: relative_errors(results[dt][k], ref[k]) for k in ("baseline", "tlac")} for dt in coarse}
+        results = {r["variant"]: r for r in ex.map(run_variant, VARIANTS, [tmp] * len(VARIANTS))}
+    ref_variant, *coarse = VARIANTS
+    ref = results[ref_variant]
+    comps = {v: {k: relative_errors(results[v][k], ref[k]) for k in ("baseline", "tlac")} for v in coarse}
     print(f"{len(study_cases())} cases x 700 s, statistics after {TRANSIENT:g} s; error of the set average against "
-          f"dt = {min(STEPS):g} s [worst case], %")
-    head = "".join(f"{'dt ' + format(dt, 'g') + ' ' + k[:4]:>22s}" for dt in coarse for k in ("baseline", "tlac"))
-    print(f"{'channel':24s}{'stat':5s}{head}")
+          f"{label(ref_variant)} [worst case], %")
+    print(f"{'channel':24s}{'stat':5s}" + "".join(f"{label(v) + ' ' + k[:4]:>24s}" for v in coarse
+                                                  for k in ("baseline", "tlac")))
     for key in ref["baseline"]:
-        cells = "".join(f"{100 * comps[dt][k].set[key]:9.3f} [{100 * comps[dt][k].worst_case[key]:8.3f}]"
-                        for dt in coarse for k in ("baseline", "tlac"))
+        cells = "".join(f"{100 * comps[v][k].set[key]:11.3f} [{100 * comps[v][k].worst_case[key]:8.3f}]"
+                        for v in coarse for k in ("baseline", "tlac"))
         print(f"{key[0]:24s}{key[1]:5s}{cells}")
-    print("TLAC outcome [%]: " + "   ".join(
-        f"dt {dt:g}: " + ", ".join(f"{k} {v:+.3f}" for k, v in results[dt]["outcome"].items()) for dt in sorted(STEPS)))
-    out = {"wall_s": {dt: results[dt]["wall_s"] for dt in STEPS}}
-    for dt in coarse:
-        ok, err, pp = meets(results[dt], ref)
-        out[f"dt{dt:g}"] = {"meets": ok, "max_set_error_pct": 100 * err, "max_outcome_pp": pp}
-        print(f"dt {dt:g} s: largest set-average error {100 * err:.3f} %, largest outcome difference {pp:.3f} pp "
-              f"-> {'meets' if ok else 'fails'} the criterion (1 %, 1 pp); wall {results[dt]['wall_s']:.0f} s")
-    chosen = max([dt for dt in coarse if out[f"dt{dt:g}"]["meets"]], default=min(STEPS))
-    print(f"largest step meeting the criterion: {chosen:g} s")
-    out["chosen_dt"] = chosen
-    out["max_abs_outcome"] = {dt: float(np.max(np.abs(list(results[dt]["outcome"].values())))) for dt in STEPS}
+    print("TLAC outcome [%]:")
+    for v in VARIANTS:
+        print(f"  {label(v)}: " + ", ".join(f"{k} {x:+.3f}" for k, x in results[v]["outcome"].items()))
+    out = {"wall_s": {label(v): results[v]["wall_s"] for v in VARIANTS}}
+    for v in coarse:
+        ok, err, pp, rel = meets(results[v], ref)
+        out[label(v)] = {"meets": ok, "max_set_error_pct": 100 * err, "max_outcome_pp": pp,
+                         "max_outcome_rel_pct": 100 * rel}
+        print(f"{label(v)}: largest set-average error {100 * err:.3f} %, largest outcome difference {pp:.3f} pp "
+              f"({100 * rel:.2f} % of its value) -> {'meets' if ok else 'fails'} the criterion (1 %); "
+              f"wall {results[v]['wall_s']:.0f} s")
+    passing = [v for v in coarse if out[label(v)]["meets"]]
+    chosen = max(passing, key=lambda v: (v[0], v[1] == "rk3"), default=ref_variant)
+    print(f"cheapest variant meeting the criterion: {label(chosen)}")
+    out["chosen"] = {"dt": chosen[0], "integrator": chosen[1]}
+    out["max_abs_outcome"] = {label(v): float(np.max(np.abs(list(results[v]["outcome"].values())))) for v in VARIANTS}
     return out

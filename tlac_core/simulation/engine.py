@@ -6,11 +6,15 @@ All cases of a set advance together (a leading case axis everywhere). Per step o
    measurements (every load channel);
 2. run the stages in order (estimator, supervisor, baseline controller): each reads signals and
    writes its outputs into the shared signal mapping;
-3. integrate the plant over the step with classical RK4, the pitch demand held (zero-order hold)
-   and the generator torque following its demand through the first-order lag, integrated
-   exactly (its time constant is below the step). Stages 2 and 3 share one wind sample, and the
-   sample of stage 4 serves the next step's start: their blade positions differ by
-   O(dt^2 dOmega/dt), millimetres at the tip, while each sample costs a fifth of a step.
+3. integrate the plant over the step with Runge-Kutta (``SimulationConfig.integrator``: Kutta's
+   third order, stages at the start, the half step and the end, or the classical fourth order,
+   two stages at the half step), the pitch demand held (zero-order hold) and the generator
+   torque following its demand through the first-order lag, integrated exactly (its time
+   constant is below the step). The half-step stages share one wind sample, and the end stage's
+   sample serves the next step's start: their blade positions differ by O(dt^2 dOmega/dt),
+   millimetres at the tip, while each sample costs a fifth of a step. The third order is as
+   accurate as the fourth at the default step (tests/bench/bench_convergence.py: the error
+   is the controller's sampling, not the integration) for one derivative evaluation fewer.
 
 Recording: every channel and every stage output is filtered and decimated to ``output_dt``
 (tlac_core/simulation/recorder.py). The field's actual rotor average (U_eff, delta_v, delta_h) is
@@ -69,7 +73,7 @@ def simulate(
     generator torque ``torque0`` [N m, low-speed shaft] (n,). ``stages`` run in order each step;
     the last one must write ``pitch_reference`` and ``generator_torque_reference``.
 
-    ``compiled``: the plant's part of each step (RK4, wind samples, measurement) as one compiled
+    ``compiled``: the plant's part of each step (Runge-Kutta, wind samples, measurement) as one compiled
     call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
     reference, kept for cross-checks and for instrumented profiling). With ``compiled`` and
     ``whole_loop``, stages that :meth:`CompiledLoop.supports` run with the plant in one compiled
@@ -84,7 +88,7 @@ def simulate(
     tau = model.turbine.generator.time_constant
     x = np.array(x0, dtype=float)
     torque = np.array(torque0, dtype=float)
-    plant = _CompiledPlant(model, field, tau, dt) if compiled else _NumpyPlant(model, field, tau, dt)
+    plant = (_CompiledPlant if compiled else _NumpyPlant)(model, field, tau, dt, sim.integrator)
 
     pitch_ref = x[:, L.PITCH].copy()
     signals = plant.measure(0.0, x, pitch_ref, torque)
@@ -166,11 +170,12 @@ def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, d
 class _NumpyPlant:
     """The plant's part of a step driven from numpy (the reference path).
 
-    ``measure`` gives the signals at the step start; ``advance`` integrates over the step (RK4,
+    ``measure`` gives the signals at the step start; ``advance`` integrates over the step (RK3/RK4,
     states updated in place) and keeps the next step's measurement in ``next_signals``."""
 
-    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float):
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, integrator: str):
         self.model, self.field, self.tau, self.dt = model, field, tau, dt
+        self.rk3 = integrator == "rk3"
         n = field.n_cases
         self._hub = (np.zeros((n, 1)),) * 3
         self.k1: np.ndarray | None = None
@@ -188,10 +193,10 @@ class _NumpyPlant:
         return self._signals(t, x, pitch_ref, torque, self.field.sample(t, *self.model.element_positions(x)))
 
     def advance(self, x, torque, pitch_ref, torque_ref, t, t_next, measure_next: bool) -> bool:
-        """One RK4 step from ``t`` [s]; the next measurement at ``t_next`` [s] ((k + 1) dt, which
+        """One Runge-Kutta step from ``t`` [s]; the next measurement at ``t_next`` [s] ((k + 1) dt, which
         may differ from t + dt in the last bit); False when a mechanical state is not finite."""
         model, field, dt, L = self.model, self.field, self.dt, self.model.layout
-        # RK4 over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand
+        # over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand
         k1 = self.k1
         k1[:, L.PITCH_RATE] = model.pitch_acceleration(x, pitch_ref)
         q_half = _torque_lag(torque, torque_ref, self.tau, 0.5 * dt)
@@ -199,11 +204,14 @@ class _NumpyPlant:
         x2 = x + 0.5 * dt * k1
         inflow_half = field.sample(t + 0.5 * dt, *model.element_positions(x2))
         k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
-        k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
-        x4 = x + dt * k3
+        if self.rk3:  # Kutta's third order: the end stage at x + dt (2 k2 - k1)
+            x4 = x + dt * (2.0 * k2 - k1)
+        else:
+            k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
+            x4 = x + dt * k3
         inflow_end = field.sample(t + dt, *model.element_positions(x4))
         k4 = model.derivatives(x4, pitch_ref, q_end, inflow_end).dx
-        x += (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        x += (dt / 6.0) * ((k1 + 4.0 * k2 + k4) if self.rk3 else (k1 + 2.0 * (k2 + k3) + k4))
         model.enforce_limits(x)
         torque[:] = q_end
         if not np.all(np.isfinite(x[:, : L.INDUCTION])):
@@ -216,10 +224,10 @@ class _NumpyPlant:
 class _CompiledPlant:
     """The same as :class:`_NumpyPlant`, each step one compiled call."""
 
-    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float):
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, integrator: str):
         from tlac_core.simulation.compiled_step import CompiledPlant  # numba compiles on first use
 
-        self.plant = CompiledPlant(model, field)
+        self.plant = CompiledPlant(model, field, integrator)
         self.names = model.channel_names
         self.dt = dt
         self.lag_half = math.exp(-0.5 * dt / tau) if tau > 0 else 0.0

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from tlac_core.config import BoxConfig, Case
+from tlac_core.config import BoxConfig, Case, SimulationConfig
 from tlac_core.control.compiled import CompiledBaselineController
 from tlac_core.control.tlac import ThresholdTable, TlacParams
 from tlac_core.paths import resolve_cache_dir
@@ -28,8 +28,10 @@ THRESHOLDS = ThresholdTable(wind_speeds=(8.0, 16.0), mean=(0.004, 0.004), std=(0
                             long_mean=(0.004, 0.004), long_std=(0.002, 0.002))
 
 
-def _setup(kind):
-    base = default_setup(box=BoxConfig(nx=1024))
+def _setup(kind, integrator="rk3"):
+    base = default_setup(box=BoxConfig(nx=1024), sim=SimulationConfig(integrator=integrator))
+    if integrator != SimulationConfig().integrator:  # the packaged calibration is the default's
+        base = dataclasses.replace(base, estimator=base.estimator.replace(calibrate=False))
     if kind == "baseline":
         return base
     fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)}
@@ -59,9 +61,10 @@ def _run(setup, plant, whole_loop, duration=40.0, x0=None):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["baseline", "torque", "speed"])
-def test_the_compiled_loop_records_what_the_step_loop_records(plant, kind):
-    setup = _setup(kind)
+@pytest.mark.parametrize("kind, integrator", [("baseline", "rk3"), ("torque", "rk3"), ("speed", "rk3"),
+                                              ("speed", "rk4")])
+def test_the_compiled_loop_records_what_the_step_loop_records(plant, kind, integrator):
+    setup = _setup(kind, integrator)
     assert CompiledLoop.supports(setup.stages(plant[0], CASES, plant[4]))
     steps, step_calls = _run(setup, plant, whole_loop=False)
     whole, whole_calls = _run(setup, plant, whole_loop=True)

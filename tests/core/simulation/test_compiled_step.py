@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from tlac_core import _numba_cache
-from tlac_core.config import BoxConfig, Case
+from tlac_core.config import BoxConfig, Case, SimulationConfig
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.simulation.engine import simulate
 from tlac_core.simulation.initial import initial_conditions
@@ -40,9 +40,13 @@ def batch(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_compiled_and_numpy_plant_steps_record_the_same_channels(batch):
-    numpy_path = _run(*batch, compiled=False)
-    compiled = _run(*batch, compiled=True)
+@pytest.mark.parametrize("integrator", ["rk3", "rk4"])
+def test_compiled_and_numpy_plant_steps_record_the_same_channels(batch, integrator):
+    setup, *rest = batch
+    raw = setup.estimator.replace(calibrate=False)  # the packaged calibration is the default integrator's
+    setup = dataclasses.replace(setup, sim=SimulationConfig(integrator=integrator), estimator=raw)
+    numpy_path = _run(setup, *rest, compiled=False)
+    compiled = _run(setup, *rest, compiled=True)
     assert compiled.channels.keys() == numpy_path.channels.keys()
     for name, v in numpy_path.channels.items():
         assert np.array_equal(compiled.channels[name], v), name
