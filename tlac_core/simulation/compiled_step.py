@@ -45,7 +45,8 @@ def _sample_at(x, t, pos, fa, out):
     _positions(x, fa.geo, fa.par, pos)
     p = pos.shape[2] * pos.shape[3]
     _sample(fa.box_address, fa.box_shape, fa.box_index, t, pos[0].reshape((n, p)), pos[1].reshape((n, p)),
-            pos[2].reshape((n, p)), fa.speed, fa.sigma, fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, out)
+            pos[2].reshape((n, p)), fa.speed, fa.sigma, fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det,
+            fa.profile, fa.profile_row, out)
 
 
 @_jit
@@ -65,7 +66,7 @@ def _measure(x, pitch_ref, torque, inflow, t, fa, buf, k1, channels, hub):
         buf.cases[c, 7] = buf.case[c, 5]
     _channels(x, buf.sums, buf.acc_f, buf.cases, fa.load_par, channels)
     _sample(fa.box_address, fa.box_shape, fa.box_index, t, buf.zeros, buf.zeros, buf.zeros, fa.speed, fa.sigma,
-            fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, buf.hub)
+            fa.cos_t, fa.sin_t, fa.dx, fa.dy, fa.dz, fa.inv_zh, fa.det, fa.profile, fa.profile_row, buf.hub)
     for c in range(n):
         hub[c] = buf.hub[0, c, 0]
 
@@ -141,7 +142,7 @@ def _advance(x, torque, pitch_ref, torque_ref, k1, rk3, t, dt, t_next, lag_half,
 
 #: the kernels' fixed arguments of a batch (a named tuple: numba caches functions taking tuples)
 _Fixed = namedtuple("_Fixed", "geo cl cd par load_par box_address box_shape box_index speed sigma cos_t sin_t dx dy "
-                               "dz inv_zh det")
+                               "dz inv_zh det profile profile_row")
 #: the scratch arrays of a step
 _Scratch = namedtuple("_Scratch", "sums acc_f case cases no_elem zeros hub q_half q_end x2 k2 k3 k4 t_half t_end "
                                   "t_meas pos inflow_half inflow_end")
@@ -158,7 +159,7 @@ class CompiledPlant:
             model._geo, np.ascontiguousarray(model.el.cl_table), np.ascontiguousarray(model.el.cd_table),
             model._par, model._load_par, field._box_address, field._box_shape, field.box_index, field.wind_speed,
             field.sigma_u, field._cos, field._sin, field.dx, float(b.dy), float(b.dz), float(field._inv_zh),
-            field.deterministic)
+            field.deterministic, field._profile, field._profile_row)
         self.buf = _scratch(n, n_el, m)
         self.rk3 = integrator == "rk3"  #: SimulationConfig.integrator: Kutta's third order, else RK4
         ps = model.turbine.pitch_servo
@@ -195,7 +196,7 @@ class CompiledPlant:
 
 
 #: the fields of _Fixed that hold one value (or row) per case
-_PER_CASE = ("box_index", "speed", "sigma", "cos_t", "sin_t", "dx", "det")
+_PER_CASE = ("box_index", "speed", "sigma", "cos_t", "sin_t", "dx", "det", "profile_row")
 
 
 def _scratch(n: int, n_el: int, m: int) -> _Scratch:

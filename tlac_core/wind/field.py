@@ -128,6 +128,10 @@ class WindField:
         self._cos = np.cos(self.direction)
         self._sin = np.sin(self.direction)
         self._inv_zh = 1.0 / self.hub_height
+        # one profile table per distinct exponent, and each case's row
+        exponents, self._profile_row = np.unique(self.deterministic[:, ALPHA], return_inverse=True)
+        self._profile_row = self._profile_row.astype(np.intp).reshape(-1)
+        self._profile = np.stack([profile_table(float(a)) for a in exponents])
 
     @classmethod
     def for_cases(cls, cases: Sequence[Case], box: BoxConfig, site: SiteConfig, hub_height: float,
@@ -226,7 +230,8 @@ class WindField:
         out = np.empty((3, n, x.shape[1]))
         b = self.box
         _sample_kernel(self._box_address, self._box_shape, self.box_index, t, x, y, z, self.wind_speed,
-                       self.sigma_u, self._cos, self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.deterministic, out)
+                       self.sigma_u, self._cos, self._sin, self.dx, b.dy, b.dz, self._inv_zh, self.deterministic,
+                       self._profile, self._profile_row, out)
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
@@ -258,6 +263,26 @@ def _carray():
 _float32_at = deferred(_float32_at_intrinsic)
 _as_array = deferred(_carray)  # numba.carray: an array over a pointer, in compiled code
 
+#: The mean profile's factor s^alpha (s = 1 + z/z_hub) comes from a cubic Hermite table on
+#: PROFILE_LO <= s < PROFILE_HI, a rotor's range (the DTU 10 MW's is 0.25..1.75), for
+#: 0 < alpha <= 1 (the configurations allow 0..0.6), and from ``pow`` elsewhere: libm's pow, a
+#: call per point, was a quarter of the sampler's time. The table's error is below 1e-13
+#: (h^4/384 max|f|, with |f| at most 625 at s = 0.2; tests/core/wind/test_wind_field.py
+#: checks it against pow).
+PROFILE_N, PROFILE_LO, PROFILE_HI = 4096, 0.2, 2.0
+
+
+def profile_table(alpha: float) -> np.ndarray:
+    """(PROFILE_N + 1, 2): s^alpha and its slope per grid step at s = PROFILE_LO + i h
+    (h = (PROFILE_HI - PROFILE_LO) / PROFILE_N), with libm's scalar pow (machines agree on it)."""
+    h = (PROFILE_HI - PROFILE_LO) / PROFILE_N
+    out = np.empty((PROFILE_N + 1, 2))
+    for i in range(PROFILE_N + 1):
+        s = PROFILE_LO + i * h
+        out[i, 0] = math.pow(s, alpha)
+        out[i, 1] = alpha * math.pow(s, alpha - 1.0) * h
+    return out
+
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _case_terms(row, t):
@@ -288,10 +313,27 @@ def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _profile_factor(table, s, alpha):
+    """s^alpha from ``table`` (a :func:`profile_table` of ``alpha``) where it covers ``s``."""
+    if alpha == 0.0:
+        return 1.0
+    if not (PROFILE_LO <= s < PROFILE_HI and 0.0 < alpha <= 1.0):  # (the table's error bound holds there)
+        return s**alpha
+    pos = (s - PROFILE_LO) * (PROFILE_N / (PROFILE_HI - PROFILE_LO))
+    i = min(int(pos), PROFILE_N - 1)
+    t = pos - i
+    t2 = t * t
+    t3 = t2 * t
+    return ((2.0 * t3 - 3.0 * t2 + 1.0) * table[i, 0] + (t3 - 2.0 * t2 + t) * table[i, 1]
+            + (3.0 * t2 - 2.0 * t3) * table[i + 1, 0] + (t3 - t2) * table[i + 1, 1])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
-                   det, out):
+                   det, profile, profile_row, out):
     """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
-    ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic).
+    ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic); the mean
+    profile's factor of case ``c`` comes from table ``profile[profile_row[c]]`` (its exponent's).
 
     ``box_address`` (n_boxes,) holds the data addresses of the float32 unit boxes, each C-ordered
     node-major (nx, ny, nz, 3) with ``box_shape`` (nx, ny, nz), periodic along x; ``dx`` (n,) is
@@ -299,22 +341,31 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
     nx, ny, nz = box_shape[0], box_shape[1], box_shape[2]
     y_hi = (ny - 1) * (1.0 - 1e-12)
     z_hi = (nz - 1) * (1.0 - 1e-12)
+    inv_dy, inv_dz = 1.0 / dy, 1.0 / dz
     for c in range(x.shape[0]):
         nodes = _as_array(_float32_at(box_address[box_index[c]]), (nx, ny, nz, 3))
         ct, st = cos_t[c], sin_t[c]
         dxc = dx[c]
         shift = speed[c] * t[c] / dxc
+        inv_dx = 1.0 / dxc
+        # a point's plane index modulo nx from the case's base plane: the rotor's points lie within
+        # a plane or two of it, so a compare mostly replaces an integer division (the same index)
+        k0 = math.floor(shift)
+        i0 = int(k0) % nx
         alpha = det[c, 0]
+        table = profile[profile_row[c]]
         gust, d_v, d_h = _case_terms(det[c], t[c])
         for p in range(x.shape[1]):
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
-            fx = shift - (xr * ct + yr * st) / dxc
-            fy = min(max((yr * ct - xr * st) / dy + 0.5 * (ny - 1), 0.0), y_hi)
-            fz = min(max(zr / dz + 0.5 * (nz - 1), 0.0), z_hi)
+            fx = shift - (xr * ct + yr * st) * inv_dx
+            fy = min(max((yr * ct - xr * st) * inv_dy + 0.5 * (ny - 1), 0.0), y_hi)
+            fz = min(max(zr * inv_dz + 0.5 * (nz - 1), 0.0), z_hi)
             gx = math.floor(fx)
             wx = fx - gx
-            ix = int(gx) % nx
+            ix = i0 + int(gx - k0)
+            if ix < 0 or ix >= nx:  # (also a point at a non-finite position: any int gives a node)
+                ix %= nx
             jx = ix + 1 if ix + 1 < nx else 0
             iy = int(fy)
             iz = int(fz)
@@ -327,8 +378,7 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
             vel0 = _corners(nodes, ix, jx, iy, iz, 0, a00, a01, a10, a11, b00, b01, b10, b11)
             vel1 = _corners(nodes, ix, jx, iy, iz, 1, a00, a01, a10, a11, b00, b01, b10, b11)
             vel2 = _corners(nodes, ix, jx, iy, iz, 2, a00, a01, a10, a11, b00, b01, b10, b11)
-            ratio = max(zr * inv_zh + 1.0, 0.0)
-            prof = speed[c] * (ratio**alpha if alpha != 0.0 else 1.0)
+            prof = speed[c] * _profile_factor(table, max(zr * inv_zh + 1.0, 0.0), alpha)
             prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame
             out[0, c, p] = sigma[c] * (vel0 * ct - vel1 * st) + prof * ct
             out[1, c, p] = sigma[c] * (vel0 * st + vel1 * ct) + prof * st

@@ -170,6 +170,33 @@ def test_mean_profile_is_larger_above_the_hub():
     assert u[0, 0] > u[0, 1] > u[0, 2]
 
 
+def test_the_profile_factor_is_pow_within_1e_13_from_its_table_and_exactly_outside_it():
+    """The sampler's (1 + z/z_hub)^alpha comes from a Hermite table on 0.2 <= s < 2 (s = 1 +
+    z/z_hub) for 0 < alpha <= 1, and from libm's pow otherwise; alpha 0 gives 1 exactly.
+    Per-case exponents: each case reads its own exponent's table."""
+    from tlac_core.wind.deterministic import ALPHA, N_TERMS
+    from tlac_core.wind.field import PROFILE_HI, PROFILE_LO
+
+    alphas = np.array([0.0, 0.05, 0.2, 0.5, 1.0, 0.2, 1.5])  # the last: pow everywhere
+    n = alphas.size
+    det = np.zeros((n, N_TERMS))
+    det[:, ALPHA] = alphas
+    boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
+    f = WindField(boxes, BOX, np.zeros(n, int), np.full(n, 10.0), np.full(n, 1.5), np.zeros(n), ZH, 0.3,
+                  deterministic=det)
+    s = np.concatenate([np.linspace(0.0, 2.5, 20011), [PROFILE_LO, np.nextafter(PROFILE_LO, 0.0),
+                                                        np.nextafter(PROFILE_HI, 0.0), PROFILE_HI]])
+    z = np.broadcast_to((s - 1.0) * ZH, (n, s.size))
+    u, _, _ = f.sample(0.0, np.zeros_like(z), np.zeros_like(z), z)
+    s_pts = np.maximum(z[0] * (1.0 / ZH) + 1.0, 0.0)  # the kernel's s, rounded as it rounds it
+    for c, a in enumerate(alphas):
+        inside = (s_pts >= PROFILE_LO) & (s_pts < PROFILE_HI) & (0.0 < a <= 1.0)
+        exact = np.array([10.0 * (math.pow(v, a) if a != 0.0 else 1.0) for v in s_pts])
+        assert np.array_equal(u[c, ~inside], exact[~inside])
+        assert np.all(np.abs(u[c, inside] - exact[inside]) <= 10.0 * 1e-13), a
+    assert np.array_equal(u[0], np.full(s.size, 10.0))
+
+
 def test_bad_construction_input():
     """Per-case arrays of the wrong length or sign, and box indices out of range, are refused."""
     boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
