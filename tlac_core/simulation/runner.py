@@ -356,13 +356,15 @@ def _run_batches(items, batches, keys, store, cache, futures, files, done_before
                 for f in futures[n_b:]:
                     f.cancel()
                 raise
+        entries = []
         for j, i in enumerate(b):
             setup, case = items[i]
             # the setup's cached descriptor, not copies: put only encodes meta and spec
             spec = setup.key_spec(case, fresh=False)
             meta, summary = _meta(setup, case, units, spec)
-            store.put(keys[i], per_case[j], meta=meta, summary=summary, spec=spec)
+            entries.append((keys[i], per_case[j], meta, summary, spec))
             simulated += case.duration
+        store.put_many(entries)  # one manifest rewrite a batch
         done += len(b)
         if progress is not None:
             progress(done, total)

@@ -249,6 +249,30 @@ class Store:
         valid entry was already there (idempotent: ours is discarded). ``summary`` goes into the
         manifest row; ``spec``, if given, must hash to ``key`` and is kept in meta.json.
         Raises ConfigError for bad input and StoreError (nothing stored) when the write fails."""
+        return self.put_many([(key, arrays, meta, summary, spec)])[0]
+
+    def put_many(self, entries: Sequence[tuple]) -> list[bool]:
+        """:meth:`put` of each ``(key, arrays, meta, summary, spec)`` of ``entries``, with one
+        manifest update for them all (the manifest is read and rewritten whole, so a batch's puts
+        cost one rewrite instead of one each). Every entry is checked before the first is written
+        (ConfigError: nothing stored); they are committed in order, so a StoreError leaves the
+        earlier ones stored and indexed. Returns, per entry, whether this call committed it."""
+        checked = [self._check_put(*e) for e in entries]
+        rows: Rows = {}
+        committed: list[bool] = []
+        try:
+            for key, arrays, parts in checked:
+                rec = self._commit(key, arrays, parts)
+                committed.append(rec is not None)
+                if rec is not None:
+                    rows[key] = row_of(rec)
+        finally:
+            if rows:
+                self._manifest_update(rows, ())
+        return committed
+
+    def _check_put(self, key, arrays, meta=None, summary=None, spec=None) -> tuple[str, dict, dict]:
+        """(key, arrays, the entry's record without its payload) of a valid put, or ConfigError."""
         key = validate_key(key)
         arrays = check_arrays(arrays)
         meta_j = to_jsonable(dict(meta or {}), "meta")
@@ -259,8 +283,13 @@ class Store:
             if key_for(spec_j) != key:
                 raise ConfigError("spec", "(a spec)", f"the spec whose key_for() is {key[:12]}…")
         self._require_writable(key)
+        return key, arrays, {"spec": spec_j, "summary": summary_j, "meta": meta_j}
+
+    def _commit(self, key: str, arrays: dict, parts: dict) -> dict | None:
+        """Write and rename one checked entry into objects/ (its manifest row is the caller's);
+        its record, or None when a valid entry was already there."""
         if self.get(key) is not None:
-            return False
+            return None
         payload = encode_npz(arrays, compress=self.compress)
         rec = {
             "store_format": FORMAT_VERSION,
@@ -269,9 +298,7 @@ class Store:
             "payload": {"file": PAYLOAD_NAME, "size": len(payload), "compressed": self.compress,
                         "sha256": hashlib.sha256(payload).hexdigest()},
             "arrays": describe_arrays(arrays),
-            "spec": spec_j,
-            "summary": summary_j,
-            "meta": meta_j,
+            **parts,
         }
         meta_bytes = json.dumps(rec, sort_keys=True, indent=1, allow_nan=False).encode()
         tmp = self._tmp / f"put-{key[:12]}-{uuid.uuid4().hex}"
@@ -310,14 +337,13 @@ class Store:
             if not committed:
                 remove_tree(tmp)
         if not committed:
-            return False
+            return None
         try:
             fsync_dir(parent)
         except OSError as exc:
             log.warning("fsync of %s failed after committing %s…: %s", parent, key[:12], exc)
         _hook("before_manifest", parent / key)
-        self._manifest_update({key: row_of(rec)}, ())
-        return True
+        return rec
 
     def delete(self, key: str) -> bool:
         """Remove entry ``key`` (atomically: moved to tmp/, then deleted). True if it existed."""

@@ -17,7 +17,7 @@ from hypothesis.extra import numpy as hnp
 from store_helpers import arrays_for, spec_for, tree
 
 from tlac_core.schema import ConfigError
-from tlac_core.store import FORMAT_VERSION, Store, StoreFormatError, key_for
+from tlac_core.store import FORMAT_VERSION, Store, StoreError, StoreFormatError, key_for
 
 
 def test_round_trip_is_bit_identical(store):
@@ -246,3 +246,63 @@ def test_any_numeric_arrays_round_trip_bit_identically(store, arrays):
     for name, a in arrays.items():
         assert e[name].dtype == a.dtype and e[name].shape == a.shape
         assert e[name].tobytes() == a.tobytes()
+
+
+def _entries(first: int, n: int) -> list[tuple]:
+    out = []
+    for i in range(first, first + n):
+        spec = spec_for(i)
+        k = key_for(spec)
+        out.append((k, arrays_for(k), {"units": {"t": "s"}}, {"seed": i}, spec))
+    return out
+
+
+def test_put_many_stores_each_entry_as_put_does_with_one_manifest_rewrite(filled, tmp_path, monkeypatch):
+    store, keys = filled
+    entries = _entries(3, 4) + [_entries(0, 1)[0]]  # the last is already stored
+    saves = []
+    original = type(store._manifest).save
+    monkeypatch.setattr(type(store._manifest), "save", lambda self, rows: saves.append(len(rows)) or
+                        original(self, rows))
+    assert store.put_many(entries) == [True, True, True, True, False]
+    assert saves == [7]  # one rewrite, with the three old rows and the four new
+    single = Store(tmp_path / "single")
+    for k, arrays, meta, summary, spec in entries:
+        single.put(k, arrays, meta=meta, summary=summary, spec=spec)
+    for k, arrays, *_ in entries:
+        a, b = store.get(k), single.get(k)
+        assert a.meta == b.meta and a.summary == b.summary and a.spec == b.spec
+        assert all(np.array_equal(a[n], b[n]) for n in arrays)
+        assert (store.path_of(k) / "data.npz").read_bytes() == (single.path_of(k) / "data.npz").read_bytes()
+    ours = {r["key"]: r["summary"] for r in store.entries() if r["key"] not in keys[1:]}
+    assert ours == {r["key"]: r["summary"] for r in single.entries()}
+
+
+def test_put_many_checks_every_entry_before_writing_any(store):
+    entries = _entries(0, 3)
+    k, arrays, meta, summary, spec = entries[2]
+    entries[2] = (k, arrays, meta, summary, {**spec, "seed": -1})  # its spec hashes to another key
+    with pytest.raises(ConfigError, match="spec"):
+        store.put_many(entries)
+    assert store.keys() == [] and store.entries() == []
+
+
+def test_put_many_failing_midway_keeps_the_entries_before_indexed(store, monkeypatch):
+    import tlac_core.store.store as store_module
+
+    entries = _entries(0, 3)
+    calls = []
+    real = store_module.write_file
+
+    def write_file(path, data):  # the second entry's payload: the disk is full
+        calls.append(path)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return real(path, data)
+
+    monkeypatch.setattr(store_module, "write_file", write_file)
+    with pytest.raises(StoreError, match="disk full while writing entry " + entries[1][0][:12]):
+        store.put_many(entries)
+    assert store.keys() == [entries[0][0]]
+    rows, ok = store._manifest.load()
+    assert ok and list(rows) == [entries[0][0]]  # indexed without a listing's repair
