@@ -1,9 +1,10 @@
-"""The plant's part of a time step as one compiled call: Runge-Kutta, wind sampling and the measurement.
+"""The plant's part of a time step as one compiled call: Runge-Kutta, wind samples, measurement.
 
 :func:`tlac_core.simulation.engine.simulate` runs, per step, the stages (Python objects behind
 the :class:`~tlac_core.control.stage.Stage` protocol) and then the plant: two element-position
 evaluations and wind samples, two (rk3) or three (rk4) derivative evaluations, the Runge-Kutta
-update, the servo limits and the next step's measurement (a derivative evaluation, the load channels and the hub wind).
+update, the servo limits and the next step's measurement (a derivative evaluation, the load
+channels and the hub wind).
 Driven from numpy, those cost about 0.25 ms of array overhead per step on top of the kernels;
 here they are one call to :func:`_advance`, which calls the same kernels
 (:mod:`tlac_core.turbine.model`, :mod:`tlac_core.wind.field`) with the same arguments in the same

@@ -14,7 +14,7 @@ All cases of a set advance together (a leading case axis everywhere). Per step o
    sample serves the next step's start: their blade positions differ by O(dt^2 dOmega/dt),
    millimetres at the tip, while each sample costs a fifth of a step. The third order is as
    accurate as the fourth at the default step (tests/bench/bench_convergence.py: the error
-   is the controller's sampling, not the integration) for one derivative evaluation fewer.
+   there is not the integration's) for one derivative evaluation fewer.
 
 Recording: every channel and every stage output is filtered and decimated to ``output_dt``
 (tlac_core/simulation/recorder.py). The field's actual rotor average (U_eff, delta_v, delta_h) is
@@ -73,8 +73,8 @@ def simulate(
     generator torque ``torque0`` [N m, low-speed shaft] (n,). ``stages`` run in order each step;
     the last one must write ``pitch_reference`` and ``generator_torque_reference``.
 
-    ``compiled``: the plant's part of each step (Runge-Kutta, wind samples, measurement) as one compiled
-    call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
+    ``compiled``: the plant's part of each step (Runge-Kutta, wind samples, measurement) as one
+    compiled call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
     reference, kept for cross-checks and for instrumented profiling). With ``compiled`` and
     ``whole_loop``, stages that :meth:`CompiledLoop.supports` run with the plant in one compiled
     loop (bit-identical to the step-by-step path)."""
@@ -193,8 +193,8 @@ class _NumpyPlant:
         return self._signals(t, x, pitch_ref, torque, self.field.sample(t, *self.model.element_positions(x)))
 
     def advance(self, x, torque, pitch_ref, torque_ref, t, t_next, measure_next: bool) -> bool:
-        """One Runge-Kutta step from ``t`` [s]; the next measurement at ``t_next`` [s] ((k + 1) dt, which
-        may differ from t + dt in the last bit); False when a mechanical state is not finite."""
+        """One Runge-Kutta step from ``t`` [s]; the next measurement at ``t_next`` [s] ((k + 1) dt,
+        which may differ from t + dt in the last bit); False when a mechanical state is not finite."""
         model, field, dt, L = self.model, self.field, self.dt, self.model.layout
         # over [t, t + dt]; k1 from the measurement evaluation with the new pitch demand
         k1 = self.k1
