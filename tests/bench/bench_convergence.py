@@ -41,7 +41,7 @@ from tlac_core.workflow.tlac import run_tlac
 VARIANTS = ((0.025, "rk4"), (0.1, "rk4"), (0.1, "rk3"), (0.05, "rk4"), (0.05, "rk3"))
 SEEDS = (1, 3, 5)
 TRANSIENT = 100.0
-TOLERANCE = 0.01  # of a figure; outcomes: percentage points / 100
+TOLERANCE = 0.01  # of a figure, and of an outcome (relative to max(|value|, 1 pp))
 
 
 def study_cases():
