@@ -313,25 +313,44 @@ def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _profile_factor(table, s, alpha):
-    """s^alpha from ``table`` (a :func:`profile_table` of ``alpha``) where it covers ``s``."""
+def _profile_factors(table, z, inv_zh, alpha, out):
+    """``out[p]`` = s^alpha (s = max(1 + z[p]/z_hub, 0)) from ``table`` (a :func:`profile_table` of
+    ``alpha``) where it covers s, from ``pow`` elsewhere; 1 for alpha 0.
+
+    A pass of its own, before the sampler's: a look-up inside the sampler's loop kept that loop
+    scalar (0.6 x the sampler's time without it). The table pass has no branch (its index is
+    clamped into the table, so any s, NaN included, reads inside it) and the points it does not
+    cover are redone after it; a covered point gets exactly the look-up's value."""
+    n = z.shape[0]
     if alpha == 0.0:
-        return 1.0
-    if not (PROFILE_LO <= s < PROFILE_HI and 0.0 < alpha <= 1.0):  # (the table's error bound holds there)
-        return s**alpha
-    pos = (s - PROFILE_LO) * (PROFILE_N / (PROFILE_HI - PROFILE_LO))
-    i = min(int(pos), PROFILE_N - 1)
-    t = pos - i
-    t2 = t * t
-    t3 = t2 * t
-    return ((2.0 * t3 - 3.0 * t2 + 1.0) * table[i, 0] + (t3 - 2.0 * t2 + t) * table[i, 1]
-            + (3.0 * t2 - 2.0 * t3) * table[i + 1, 0] + (t3 - t2) * table[i + 1, 1])
+        for p in range(n):
+            out[p] = 1.0
+        return
+    if not (0.0 < alpha <= 1.0):  # (the table's error bound holds for these exponents)
+        for p in range(n):
+            out[p] = max(z[p] * inv_zh + 1.0, 0.0) ** alpha
+        return
+    scale = PROFILE_N / (PROFILE_HI - PROFILE_LO)
+    for p in range(n):
+        pos = (max(z[p] * inv_zh + 1.0, 0.0) - PROFILE_LO) * scale
+        clamped = pos if pos < PROFILE_N - 1 else PROFILE_N - 1.0  # NaN too
+        i = int(clamped if clamped > 0.0 else 0.0)
+        t = pos - i
+        t2 = t * t
+        t3 = t2 * t
+        out[p] = ((2.0 * t3 - 3.0 * t2 + 1.0) * table[i, 0] + (t3 - 2.0 * t2 + t) * table[i, 1]
+                  + (3.0 * t2 - 2.0 * t3) * table[i + 1, 0] + (t3 - t2) * table[i + 1, 1])
+    for p in range(n):
+        s = max(z[p] * inv_zh + 1.0, 0.0)
+        if not (PROFILE_LO <= s < PROFILE_HI):
+            out[p] = s**alpha
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
                    det, profile, profile_row, out):
-    """Trilinear sampling of every point (see WindField.sample); one pass, no temporaries.
+    """Trilinear sampling of every point (see WindField.sample), no temporaries: per case, the
+    profile's factors (:func:`_profile_factors`) go into ``out[0]`` first, then one pass.
     ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic); the mean
     profile's factor of case ``c`` comes from table ``profile[profile_row[c]]`` (its exponent's).
 
@@ -355,6 +374,7 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
         alpha = det[c, 0]
         table = profile[profile_row[c]]
         gust, d_v, d_h = _case_terms(det[c], t[c])
+        _profile_factors(table, z[c], inv_zh, alpha, out[0, c])  # read below, then overwritten
         for p in range(x.shape[1]):
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
@@ -378,7 +398,7 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
             vel0 = _corners(nodes, ix, jx, iy, iz, 0, a00, a01, a10, a11, b00, b01, b10, b11)
             vel1 = _corners(nodes, ix, jx, iy, iz, 1, a00, a01, a10, a11, b00, b01, b10, b11)
             vel2 = _corners(nodes, ix, jx, iy, iz, 2, a00, a01, a10, a11, b00, b01, b10, b11)
-            prof = speed[c] * _profile_factor(table, max(zr * inv_zh + 1.0, 0.0), alpha)
+            prof = speed[c] * out[0, c, p]
             prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame
             out[0, c, p] = sigma[c] * (vel0 * ct - vel1 * st) + prof * ct
             out[1, c, p] = sigma[c] * (vel0 * st + vel1 * ct) + prof * st

@@ -197,6 +197,42 @@ def test_the_profile_factor_is_pow_within_1e_13_from_its_table_and_exactly_outsi
     assert np.array_equal(u[0], np.full(s.size, 10.0))
 
 
+class _StrictTable(np.ndarray):
+    """A table that refuses any index outside it (numpy would wrap a negative one)."""
+
+    def __getitem__(self, index):
+        for k, n in zip(index, self.shape, strict=True):
+            assert 0 <= k < n, f"index {index} outside the table {self.shape}"
+        return np.ndarray.__getitem__(self, index)
+
+
+def test_the_profile_pass_reads_only_inside_its_table_and_redoes_what_it_does_not_cover():
+    """The table pass clamps its index into the table for any height, NaN and infinities
+    included (run as Python on a table that refuses other indices), and the points the table
+    does not cover come out of pow; the compiled pass gives the same numbers. In the sampler,
+    non-finite heights give NaN (the deterministic terms' 0 * inf) and leave the other points
+    as they are."""
+    from tlac_core.wind.field import _profile_factors, profile_table
+
+    table = profile_table(0.2).view(_StrictTable)
+    z = np.array([np.inf, -np.inf, np.nan, -ZH, -2 * ZH, 0.0, 15.0, 0.99 * ZH, 1.5 * ZH, -0.81 * ZH])
+    out_py, out_jit = np.empty_like(z), np.empty_like(z)
+    with np.errstate(invalid="ignore"):  # the clamped look-up of z = inf (inf - inf), redone after it
+        _profile_factors.__wrapped__(table, z, 1.0 / ZH, 0.2, out_py)
+    _profile_factors(np.asarray(table), z, 1.0 / ZH, 0.2, out_jit)
+    s = np.maximum(z / ZH + 1.0, 0.0)
+    assert np.array_equal(out_py, out_jit, equal_nan=True)
+    outside = ~((s >= 0.2) & (s < 2.0))
+    assert np.array_equal(out_py[outside], s[outside] ** 0.2, equal_nan=True)
+    assert np.allclose(out_py[~outside], s[~outside] ** 0.2, rtol=1e-13, atol=0.0)
+
+    boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
+    pts = np.array([[np.inf, -np.inf, np.nan, 0.0, 15.0] * 64])
+    u, _, _ = field(boxes, alpha=0.2).sample(0.0, np.zeros_like(pts), np.zeros_like(pts), pts)
+    assert np.all(np.isnan(u[0].reshape(64, 5)[:, :3]))
+    assert np.array_equal(u[0, 3::5], np.full(64, 10.0)) and np.allclose(u[0, 4::5], 10.0 * 1.15**0.2, rtol=1e-13)
+
+
 def test_bad_construction_input():
     """Per-case arrays of the wrong length or sign, and box indices out of range, are refused."""
     boxes = np.zeros((1, 3, BOX.nx, BOX.ny, BOX.nz), np.float32)
