@@ -11,7 +11,8 @@ share batches, each case with its own setup's supervisor parameters and stored u
 setup's key, so every entry is the one a separate run of that setup stores.
 
 The store is passed in (any object with ``key_for``, ``keys_varying``, ``contains``, ``get``,
-``put``; see tlac_core.store), so this layer never imports it.
+``put_many``, and optionally ``encoder``, a picklable function whose results ``put_many`` takes in
+place of the arrays; see tlac_core.store), so this layer never imports it.
 
 Progress on an executor: each task writes its batch's time-step progress into a small file of a
 private temporary directory (at most every :data:`TASK_REPORT_S`), and the parent, while it waits
@@ -36,8 +37,6 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from tlac_core import _jit
 from tlac_core.config import Case
@@ -156,13 +155,16 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,
-                setups: list[Setup] | None = None, progress_file: str | None = None
-                ) -> tuple[list[dict[str, np.ndarray]], dict, float]:
-    """Executor task: run one batch, return per-case arrays, units and the wall time; with
-    ``progress_file`` its step progress goes there (see the module docstring)."""
+                setups: list[Setup] | None = None, progress_file: str | None = None,
+                encoder: Callable[[dict], Any] | None = None) -> tuple[list, dict, float]:
+    """Executor task: run one batch, return per-case arrays (each passed through ``encoder``, the
+    store's, when given), units and the wall time; with ``progress_file`` its step progress goes
+    there (see the module docstring)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
     res = run_batch(setup, cases, cache_dir, _FileProgress(progress_file) if progress_file else None, setups=setups)
     per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
+    if encoder is not None:
+        per_case = [encoder(arrays) for arrays in per_case]
     units = {k: list(v) for k, v in res.units.items()}
     return per_case, units, res.wall_time
 
@@ -301,10 +303,13 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
                  for n_b in range(len(batches))]
         futures = None
         if executor is not None:
+            # each worker encodes its batch's results as the store's puts would, so the parent
+            # only writes bytes (encoding and hashing were 0.16 s a batch of 18 in the parent)
+            encoder = getattr(store, "encoder", None)
             futures = []
             for n_b, b in enumerate(batches):
                 lead, batch_cases, mixed = _task_args(items, b)
-                futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b]))
+                futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b], encoder))
         simulated = _run_batches(items, batches, keys, store, cache, futures, files, done_before, total,
                                  progress, remaining)
     return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)

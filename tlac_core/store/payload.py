@@ -8,12 +8,14 @@ before any data is read, so an object array or a pickle is refused without being
 
 from __future__ import annotations
 
+import hashlib
 import io
 import re
 import struct
 import zipfile
 import zlib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,7 +25,7 @@ from tlac_core.schema import ConfigError
 
 from .errors import CorruptEntry
 
-__all__ = ["check_arrays", "encode_npz", "decode_npz", "describe_arrays"]
+__all__ = ["check_arrays", "encode_npz", "decode_npz", "describe_arrays", "Encoded", "encode_arrays"]
 
 _NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,127}")
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
@@ -80,6 +82,26 @@ def encode_npz(arrays: Mapping[str, np.ndarray], *, compress: bool = True) -> by
             with zf.open(info, "w", force_zip64=True) as member:
                 npformat.write_array(member, np.asanyarray(arrays[name]), allow_pickle=False)
     return buf.getvalue()
+
+
+@dataclass(frozen=True, eq=False)
+class Encoded:
+    """Arrays encoded for a put (:func:`encode_arrays`): the payload bytes, their sha256, whether
+    they are deflated, and each array's dtype and shape. ``Store.put`` takes one in place of the
+    arrays, so the encoding can run where the arrays were made (a pool's worker) instead of in
+    the process that writes the store."""
+
+    data: bytes
+    sha256: str
+    compressed: bool
+    arrays: dict[str, dict[str, Any]]  #: :func:`describe_arrays` of what ``data`` holds
+
+
+def encode_arrays(arrays: Mapping[str, Any], compress: bool = False) -> Encoded:
+    """``arrays`` checked (:func:`check_arrays`, ConfigError) and encoded as ``Store.put`` would."""
+    checked = check_arrays(arrays)
+    data = encode_npz(checked, compress=compress)
+    return Encoded(data, hashlib.sha256(data).hexdigest(), bool(compress), describe_arrays(checked))
 
 
 def _read_header(fp: io.BytesIO) -> tuple[tuple[int, ...], bool, np.dtype]:

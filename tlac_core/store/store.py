@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import errno
-import hashlib
+import functools
 import json
 import logging
 import os
@@ -23,7 +23,7 @@ from .fsutil import DIR_MODE, atomic_write, fsync_dir, read_limited, remove_tree
 from .keys import FORMAT_VERSION, key_for, keys_varying, to_jsonable, validate_key
 from .maintenance import list_quarantined, quarantine_entry, sweep_dir, utcnow
 from .manifest import Manifest, Rows
-from .payload import check_arrays, describe_arrays, encode_npz
+from .payload import Encoded, check_arrays, encode_arrays
 from .reader import forget, load_entry, read_rows, scan_keys
 
 __all__ = ["Store"]
@@ -239,13 +239,14 @@ class Store:
     def put(
         self,
         key: str,
-        arrays: Mapping[str, np.ndarray],
+        arrays: Mapping[str, np.ndarray] | Encoded,
         *,
         meta: Mapping[str, Any] | None = None,
         summary: Mapping[str, Any] | None = None,
         spec: Mapping[str, Any] | None = None,
     ) -> bool:
-        """Store ``arrays`` with ``meta`` under ``key``; True if this call committed it, False if a
+        """Store ``arrays`` (or their :class:`~tlac_core.store.payload.Encoded`, see
+        :attr:`encoder`) with ``meta`` under ``key``; True if this call committed it, False if a
         valid entry was already there (idempotent: ours is discarded). ``summary`` goes into the
         manifest row; ``spec``, if given, must hash to ``key`` and is kept in meta.json.
         Raises ConfigError for bad input and StoreError (nothing stored) when the write fails."""
@@ -271,10 +272,18 @@ class Store:
                 self._manifest_update(rows, ())
         return committed
 
-    def _check_put(self, key, arrays, meta=None, summary=None, spec=None) -> tuple[str, dict, dict]:
-        """(key, arrays, the entry's record without its payload) of a valid put, or ConfigError."""
+    @property
+    def encoder(self) -> Callable[[Mapping[str, np.ndarray]], Encoded]:
+        """``encoder(arrays)``: the arrays encoded as this store's puts encode them (picklable:
+        a pool's worker can encode its results, and :meth:`put` takes the :class:`Encoded`)."""
+        return functools.partial(encode_arrays, compress=self.compress)
+
+    def _check_put(self, key, arrays, meta=None, summary=None, spec=None) -> tuple[str, Encoded | dict, dict]:
+        """(key, arrays or their Encoded, the entry's record without its payload) of a valid
+        put, or ConfigError."""
         key = validate_key(key)
-        arrays = check_arrays(arrays)
+        if not isinstance(arrays, Encoded):
+            arrays = check_arrays(arrays)
         meta_j = to_jsonable(dict(meta or {}), "meta")
         summary_j = to_jsonable(dict(summary or {}), "summary")
         spec_j = None
@@ -285,19 +294,20 @@ class Store:
         self._require_writable(key)
         return key, arrays, {"spec": spec_j, "summary": summary_j, "meta": meta_j}
 
-    def _commit(self, key: str, arrays: dict, parts: dict) -> dict | None:
+    def _commit(self, key: str, arrays: Encoded | dict, parts: dict) -> dict | None:
         """Write and rename one checked entry into objects/ (its manifest row is the caller's);
         its record, or None when a valid entry was already there."""
         if self.get(key) is not None:
             return None
-        payload = encode_npz(arrays, compress=self.compress)
+        enc = arrays if isinstance(arrays, Encoded) else encode_arrays(arrays, self.compress)
+        payload = enc.data
         rec = {
             "store_format": FORMAT_VERSION,
             "key": key,
             "created_utc": utcnow(),
-            "payload": {"file": PAYLOAD_NAME, "size": len(payload), "compressed": self.compress,
-                        "sha256": hashlib.sha256(payload).hexdigest()},
-            "arrays": describe_arrays(arrays),
+            "payload": {"file": PAYLOAD_NAME, "size": len(payload), "compressed": enc.compressed,
+                        "sha256": enc.sha256},
+            "arrays": enc.arrays,
             **parts,
         }
         meta_bytes = json.dumps(rec, sort_keys=True, indent=1, allow_nan=False).encode()

@@ -64,20 +64,30 @@ def _channels(store, keys):
     return [dict(store.get(k).arrays) for k in keys]
 
 
-def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path):
+def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path, monkeypatch):
+    """The same stored channels on every executor; on a pool the workers encode the payloads
+    (the store's encoder), so the parent encodes none."""
+    from tlac_core.store import payload
+
+    encoded = []
+    real = payload.encode_npz
+    monkeypatch.setattr(payload, "encode_npz", lambda *a, **k: encoded.append(1) or real(*a, **k))
     setup = default_setup(box=SHORT_BOX)
     cache = tmp_path / "cache"
     cases = _short_cases()
     local = Store(tmp_path / "local")
     s_local = run_cases(cases, setup, local, cache_dir=cache, batch_size=2)
+    assert len(encoded) == 3
     pool_store = Store(tmp_path / "pool")
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
         s_pool = run_cases(cases, setup, pool_store, executor=ex, cache_dir=cache, batch_size=2)
+    assert len(encoded) == 3
     distributed = pytest.importorskip("distributed")
     dask_store = Store(tmp_path / "dask")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         s_dask = run_cases(cases, setup, dask_store, executor=client.get_executor(), cache_dir=cache, batch_size=2)
+    assert len(encoded) == 3
     assert s_local.keys == s_pool.keys == s_dask.keys
     for a, b, c in zip(_channels(local, s_local.keys), _channels(pool_store, s_pool.keys),
                        _channels(dask_store, s_dask.keys), strict=True):

@@ -306,3 +306,26 @@ def test_put_many_failing_midway_keeps_the_entries_before_indexed(store, monkeyp
     assert store.keys() == [entries[0][0]]
     rows, ok = store._manifest.load()
     assert ok and list(rows) == [entries[0][0]]  # indexed without a listing's repair
+
+
+@pytest.mark.parametrize("compress", [False, True])
+def test_an_encoded_put_stores_what_the_arrays_put_stores(tmp_path, compress):
+    """``Store.encoder`` (picklable, so a pool's worker can run it) encodes as the store's puts
+    do: putting its Encoded gives the payload bytes and the record of putting the arrays, and the
+    entry reads back verified."""
+    import pickle
+
+    spec = spec_for(7)
+    k = key_for(spec)
+    arrays = {**arrays_for(k), "m": np.arange(12.0).reshape(3, 4), "f4": np.arange(5, dtype=np.float32)}
+    direct, encoded = Store(tmp_path / "direct", compress=compress), Store(tmp_path / "enc", compress=compress)
+    assert direct.put(k, arrays, meta={"units": {"m": "N m"}}, summary={"seed": 7}, spec=spec)
+    encoder = pickle.loads(pickle.dumps(encoded.encoder))
+    assert encoded.put(k, encoder(arrays), meta={"units": {"m": "N m"}}, summary={"seed": 7}, spec=spec)
+    a, b = direct.get(k), encoded.get(k)
+    assert b is not None and all(np.array_equal(a[n], b[n]) and a[n].dtype == b[n].dtype for n in arrays)
+    assert (direct.path_of(k) / "data.npz").read_bytes() == (encoded.path_of(k) / "data.npz").read_bytes()
+    rec_a, rec_b = ({n: v for n, v in e.record.items() if n != "created_utc"} for e in (a, b))
+    assert rec_a == rec_b and rec_b["payload"]["compressed"] is compress
+    with pytest.raises(ConfigError, match="arrays"):
+        encoder({"bad name": np.zeros(2)})
