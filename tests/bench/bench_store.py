@@ -3,7 +3,9 @@ written pages released from the page cache after their fsync (``tlac_core.paths.
 the store's way) and kept there (the previous way), alternated in rounds on fresh files.
 
 Figures: CPU and wall time per put, each way, and the ratio. A sweep of 16 sets stores 576 such
-runs in the parent process while the workers use both cores.
+runs in the parent process while the workers use both cores. Then the writer's share when the
+payload comes encoded (``Store.encoder``, which a pool's worker runs for its runs: the parent
+only writes the bytes) against a put of the arrays, and the encoding's own time.
 """
 
 from __future__ import annotations
@@ -52,8 +54,21 @@ def main() -> dict:
         out[f"{way}_cpu_ms"] = 1e3 * statistics.median(c for c, _ in rows)
         out[f"{way}_wall_ms"] = 1e3 * statistics.median(w for _, w in rows)
     out["kept_over_released_cpu"] = out["kept_cpu_ms"] / out["released_cpu_ms"]
+    with tempfile.TemporaryDirectory() as tmp:
+        encoder = Store(Path(tmp) / "encoder").encoder
+        t0 = time.process_time()
+        encoded = [encoder(arrays) for _ in range(PUTS)]
+        out["encode_cpu_ms"] = 1e3 * (time.process_time() - t0) / PUTS
+        pre = [_round(Path(tmp) / f"encoded{r}", f"e{r}", encoded[0]) for r in range(ROUNDS)]
+    out["encoded_cpu_ms"] = 1e3 * statistics.median(c for c, _ in pre)
+    out["encoded_wall_ms"] = 1e3 * statistics.median(w for _, w in pre)
+    out["encoded_over_arrays_cpu"] = out["encoded_cpu_ms"] / out["released_cpu_ms"]
     print(f"Store.put of a 2.2 MB run, median of {ROUNDS} rounds of {PUTS}: pages released after fsync "
           f"{out['released_cpu_ms']:.1f} ms CPU ({out['released_wall_ms']:.1f} ms wall), kept in the page cache "
           f"{out['kept_cpu_ms']:.1f} ms CPU ({out['kept_wall_ms']:.1f} ms wall): {out['kept_over_released_cpu']:.1f}x",
           flush=True)
+    print(f"Store.put of the same run encoded beforehand (Store.encoder, in a pool's worker): "
+          f"{out['encoded_cpu_ms']:.1f} ms CPU ({out['encoded_wall_ms']:.1f} ms wall), "
+          f"{out['encoded_over_arrays_cpu']:.2f}x the put of the arrays; the encoding itself "
+          f"{out['encode_cpu_ms']:.1f} ms CPU", flush=True)
     return out

@@ -318,7 +318,7 @@ def _profile_factors(table, z, inv_zh, alpha, out):
     ``alpha``) where it covers s, from ``pow`` elsewhere; 1 for alpha 0.
 
     A pass of its own, before the sampler's: a look-up inside the sampler's loop kept that loop
-    scalar (0.6 x the sampler's time without it). The table pass has no branch (its index is
+    scalar (apart, the sampler takes 0.61-0.69 x its time). The table pass has no branch (its index is
     clamped into the table, so any s, NaN included, reads inside it) and the points it does not
     cover are redone after it; a covered point gets exactly the look-up's value."""
     n = z.shape[0]
