@@ -1,7 +1,7 @@
 """Blade-element count: 12, 15, 18 (the default) and 24 elements a blade against 36, on the time-step
 study's cases (``bench_convergence``: 18 reference cases x 700 s, baseline and TLAC with in-sample
 thresholds, raw estimator, statistics after 100 s) at the default step and integrator, and the
-steady curve's headline figures (Cp max, thrust peak) of each count.
+steady curve's headline figures (Cp max, thrust peak) of 12 to 48 elements.
 
 Printed: per count the largest set-average error of the loads against 36 elements, the largest
 TLAC outcome difference, whether the convergence study's criterion holds, and the steady figures.
@@ -31,7 +31,8 @@ from tlac_core.turbine.steady import operating_points
 from tlac_core.wind.boxes import case_boxes
 from tlac_core.workflow.tlac import run_tlac
 
-COUNTS = (36, 24, 18, 15, 12)  #: the first is the reference
+COUNTS = (36, 24, 18, 15, 12)  #: the closed-loop runs' counts; the first is the reference
+STEADY_COUNTS = (12, 15, 16, 18, 20, 24, 36, 48)  #: the steady curve's (cheap)
 
 
 def run_count(n: int, root: str) -> dict:
@@ -76,4 +77,7 @@ def main() -> dict:
                                           f"value): {'meets' if row['meets'] else 'fails'} the criterion")
         print(f"{n:2d} elements: Cp max {steady['cp_max']:.4f}, thrust peak {steady['thrust_peak_mn']:.3f} MN, energy "
               f"loss {row['energy_loss_pct']:.3f} %, derated {row['derated_pct']:.2f} %{errs}", flush=True)
+    out["steady"] = {n: steady_figures(n) for n in STEADY_COUNTS}
+    print("steady curve: " + "; ".join(f"{n} elements Cp max {f['cp_max']:.4f}, thrust peak "
+                                       f"{f['thrust_peak_mn']:.3f} MN" for n, f in out["steady"].items()))
     return out
