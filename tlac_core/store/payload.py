@@ -25,7 +25,7 @@ from tlac_core.schema import ConfigError
 
 from .errors import CorruptEntry
 
-__all__ = ["check_arrays", "encode_npz", "decode_npz", "describe_arrays", "Encoded", "encode_arrays"]
+__all__ = ["check_arrays", "encode_npz", "decode_npz", "describe_arrays", "Encoded", "encode_arrays", "encode_checked"]
 
 _NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,127}")
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
@@ -99,9 +99,13 @@ class Encoded:
 
 def encode_arrays(arrays: Mapping[str, Any], compress: bool = False) -> Encoded:
     """``arrays`` checked (:func:`check_arrays`, ConfigError) and encoded as ``Store.put`` would."""
-    checked = check_arrays(arrays)
-    data = encode_npz(checked, compress=compress)
-    return Encoded(data, hashlib.sha256(data).hexdigest(), bool(compress), describe_arrays(checked))
+    return encode_checked(check_arrays(arrays), compress)
+
+
+def encode_checked(arrays: dict[str, np.ndarray], compress: bool = False) -> Encoded:
+    """:func:`encode_arrays` of arrays :func:`check_arrays` already returned."""
+    data = encode_npz(arrays, compress=compress)
+    return Encoded(data, hashlib.sha256(data).hexdigest(), bool(compress), describe_arrays(arrays))
 
 
 def _read_header(fp: io.BytesIO) -> tuple[tuple[int, ...], bool, np.dtype]:

@@ -23,7 +23,7 @@ from .fsutil import DIR_MODE, atomic_write, fsync_dir, read_limited, remove_tree
 from .keys import FORMAT_VERSION, key_for, keys_varying, to_jsonable, validate_key
 from .maintenance import list_quarantined, quarantine_entry, sweep_dir, utcnow
 from .manifest import Manifest, Rows
-from .payload import Encoded, check_arrays, encode_arrays
+from .payload import Encoded, check_arrays, encode_arrays, encode_checked
 from .reader import forget, load_entry, read_rows, scan_keys
 
 __all__ = ["Store"]
@@ -299,7 +299,7 @@ class Store:
         its record, or None when a valid entry was already there."""
         if self.get(key) is not None:
             return None
-        enc = arrays if isinstance(arrays, Encoded) else encode_arrays(arrays, self.compress)
+        enc = arrays if isinstance(arrays, Encoded) else encode_checked(arrays, self.compress)  # checked in _check_put
         payload = enc.data
         rec = {
             "store_format": FORMAT_VERSION,
