@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tlac_core._hermite import hermite
 from tlac_core._jit import njit
 from tlac_core.turbine.definition import TurbineDefinition
 
@@ -178,11 +179,7 @@ def _prandtl_factor(g):
     the square-root rise of the factor at g = 0)."""
     pos = math.sqrt(max(g, 0.0)) * (_LOSS_N / _LOSS_U_MAX)
     i = int(pos)
-    t = pos - i
-    t2 = t * t
-    t3 = t2 * t
-    return ((2.0 * t3 - 3.0 * t2 + 1.0) * _LOSS_F[i] + (t3 - 2.0 * t2 + t) * _LOSS_SLOPE[i]
-            + (3.0 * t2 - 2.0 * t3) * _LOSS_F[i + 1] + (t3 - t2) * _LOSS_SLOPE[i + 1])
+    return hermite(_LOSS_F[i], _LOSS_SLOPE[i], _LOSS_F[i + 1], _LOSS_SLOPE[i + 1], pos - i)
 
 
 @jit

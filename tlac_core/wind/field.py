@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tlac_core._hermite import hermite
 from tlac_core._jit import deferred, njit
 from tlac_core.config import BoxConfig, Case, SiteConfig
 from tlac_core.schema import ConfigError
@@ -335,11 +336,7 @@ def _profile_factors(table, z, inv_zh, alpha, out):
         pos = (max(z[p] * inv_zh + 1.0, 0.0) - PROFILE_LO) * scale
         clamped = pos if pos < PROFILE_N - 1 else PROFILE_N - 1.0  # NaN too
         i = int(clamped if clamped > 0.0 else 0.0)
-        t = pos - i
-        t2 = t * t
-        t3 = t2 * t
-        out[p] = ((2.0 * t3 - 3.0 * t2 + 1.0) * table[i, 0] + (t3 - 2.0 * t2 + t) * table[i, 1]
-                  + (3.0 * t2 - 2.0 * t3) * table[i + 1, 0] + (t3 - t2) * table[i + 1, 1])
+        out[p] = hermite(table[i, 0], table[i, 1], table[i + 1, 0], table[i + 1, 1], pos - i)
     for p in range(n):
         s = max(z[p] * inv_zh + 1.0, 0.0)
         if not (PROFILE_LO <= s < PROFILE_HI):
