@@ -18,6 +18,7 @@ LAYERS = {
     "tlac_core.paths": 0,
     "tlac_core._numba_cache": 0,
     "tlac_core._jit": 0,
+    "tlac_core._hermite": 0,
     "tlac_core.wind": 1,
     "tlac_core.turbine": 2,
     "tlac_core.turbines": 2,
