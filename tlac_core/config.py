@@ -252,13 +252,20 @@ class SimulationConfig(Params):
     dt: float = param(0.05, unit="s", help="fixed integration and controller step", lo=0.005, hi=0.1)
     output_dt: float = param(0.1, unit="s", help="stored sample interval (anti-aliased)", lo=0.005, hi=1.0)
     integrator: str = param("rk3", help="the plant's Runge-Kutta scheme: Kutta's third order (rk3: three derivative "
-                                        "evaluations a step, the step start's measurement one of them) or the "
-                                        "classical fourth order (rk4: four)", choices=("rk3", "rk4"))
+                                        "evaluations a step, the step start's measurement one of them, and two wind "
+                                        "samples), the classical fourth order (rk4: four, two samples) or Heun's "
+                                        "second order (heun, the trapezoidal rule: two, one sample)",
+                            choices=("heun", "rk3", "rk4"))
 
     def _check(self) -> None:
         ratio = self.output_dt / self.dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ConfigError("output_dt", self.output_dt, f"an integer multiple of dt ({self.dt:g} s)")
+
+    @property
+    def order(self) -> int:
+        """The integrator's order (2, 3 or 4): the plant paths' switch."""
+        return {"heun": 2, "rk3": 3, "rk4": 4}[self.integrator]
 
     @property
     def decimation(self) -> int:

@@ -1,20 +1,28 @@
 """Time-step convergence study: dt 0.1 / 0.05 s with the classical RK4 and with Kutta's third order,
-against the finest step (dt 0.025 s, RK4).
+and dt 0.05 s with Heun's second order, against the finest step (dt 0.025 s, RK4).
 
 Cases: the reference set's seeds 1, 3 and 5 (one per direction block): NTM and ETM at 10, 12 and
 14 m/s, 18 cases x 700 s, statistics over the 600 s after the 100 s transient. The controller,
 the estimator and the supervisor run once per integration step (at 1/dt: 10, 20, 40 Hz), their
 filters designed for that step. The integrator (``SimulationConfig.integrator``): rk4, four
-derivative evaluations a step, or rk3, three. Per variant: a baseline run, TLAC thresholds
+derivative evaluations and two wind samples a step, rk3, three and two, or heun, two and one.
+Per variant: a baseline run, TLAC thresholds
 fitted in-sample on it (default parameters), and the TLAC closed loop. The estimator runs
 without its calibration (fitted for one setting only; the same raw estimator in every variant).
 
 Printed: per (channel, statistic) the error of the set average against dt = 0.025 s (the worst
 single case in brackets), for the baseline and the TLAC runs, and the TLAC outcome (energy loss,
-time derated, change of the mean 10-minute tower-bottom maximum) in percentage points. Criterion
-of a variant: every set-average figure within 1 %, and every outcome within 1 % of its reference
-value (of max(|value|, 1 percentage point), for an outcome near 0). The chosen variant is the
-cheapest that meets it: the largest step, then the third order.
+time derated, change of the mean 10-minute tower-bottom maximum) in percentage points, with the
+reference's standard error over the seeds (tlac_core.analysis.convergence.outcome_standard_errors).
+
+Criterion of a variant: every set-average figure within 1 % of the reference, and every outcome
+within a third of its standard error of the reference's. The outcome rests on thresholds
+fitted in-sample on 18 cases, and any change of the model moves it by several % of its value
+(blade elements, one wind sample a step: tests/bench/bench_elements.py and the README), so a
+fixed 1 % of the value tests that sensitivity rather than the step. Against the outcome's own
+uncertainty: a bias of a third of the standard error adds sqrt(1 + 1/9) - 1 = 5.4 % to its
+root-mean-square error. The chosen variant is the cheapest that meets the criterion: the
+largest step, then the lowest order.
 """
 
 from __future__ import annotations
@@ -27,7 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
-from tlac_core.analysis.convergence import relative_errors, statistics
+from tlac_core.analysis.convergence import (
+    OUTCOMES,
+    outcome_standard_errors,
+    outcome_terms,
+    outcomes,
+    relative_errors,
+    statistics,
+)
 from tlac_core.config import SimulationConfig
 from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
@@ -38,24 +53,26 @@ from tlac_core.wind.boxes import case_boxes
 from tlac_core.workflow.tlac import run_tlac
 
 #: (dt [s], integrator); the first is the reference
-VARIANTS = ((0.025, "rk4"), (0.1, "rk4"), (0.1, "rk3"), (0.05, "rk4"), (0.05, "rk3"))
+VARIANTS = ((0.025, "rk4"), (0.1, "rk4"), (0.1, "rk3"), (0.05, "rk4"), (0.05, "rk3"), (0.05, "heun"))
 SEEDS = (1, 3, 5)
 TRANSIENT = 100.0
-TOLERANCE = 0.01  # of a figure, and of an outcome (relative to max(|value|, 1 pp))
+TOLERANCE = 0.01  # of a figure
+OUTCOME_SE_FRACTION = 1.0 / 3.0  # of an outcome's standard error over the seeds
 
 
 def study_cases():
     return [c for c in reference_set().cases() if c.seed in SEEDS]
 
 
-def _outcome(base, tlac, keep) -> dict[str, float]:
-    p_b = base["power_electrical"][:, keep].mean()
-    p_t = tlac["power_electrical"][:, keep].mean()
-    m_b = base["tower_base_fa"][:, keep].max(axis=1).mean()
-    m_t = tlac["tower_base_fa"][:, keep].max(axis=1).mean()
-    return {"energy_loss_pct": float(100.0 * (1.0 - p_t / p_b)),
-            "derated_pct": float(100.0 * tlac["tlac_active"][:, keep].mean()),
-            "tower_max_change_pct": float(100.0 * (m_t / m_b - 1.0))}
+def strata(cases) -> list[tuple]:
+    """The bootstrap's stratum of each case: its turbulence model and wind speed."""
+    return [(c.model, c.wind_speed) for c in cases]
+
+
+def outcome_of(base, tlac, keep) -> dict:
+    """The outcome (OUTCOMES, %) of paired runs and its per-case terms."""
+    terms = outcome_terms(base.channels, tlac.channels, keep)
+    return {"outcome": {k: float(v) for k, v in outcomes(terms).items()}, "terms": terms}
 
 
 def label(variant) -> str:
@@ -78,16 +95,16 @@ def run_variant(variant, root: str) -> dict:
     return {"variant": tuple(variant), "wall_s": wall,
             "baseline": statistics(run.baseline.time, run.baseline.channels, TRANSIENT),
             "tlac": statistics(run.tlac.time, run.tlac.channels, TRANSIENT),
-            "outcome": _outcome(run.baseline, run.tlac, keep)}
+            **outcome_of(run.baseline, run.tlac, keep)}
 
 
-def meets(result: dict, ref: dict) -> tuple[bool, float, float, float]:
-    """(criterion met, largest set-average error, largest outcome difference [pp], largest
-    relative outcome difference)."""
+def meets(result: dict, ref: dict, se: dict) -> tuple[bool, float, float, float]:
+    """(criterion met, largest set-average error, largest outcome difference [pp], largest outcome
+    difference in standard errors ``se`` of the reference's outcome)."""
     errs = [max(relative_errors(result[k], ref[k]).set.values()) for k in ("baseline", "tlac")]
-    diff = {k: abs(result["outcome"][k] - v) for k, v in ref["outcome"].items()}
-    rel = max(d / max(abs(ref["outcome"][k]), 1.0) for k, d in diff.items())
-    return max(errs) <= TOLERANCE and rel <= TOLERANCE, max(errs), max(diff.values()), rel
+    diff = {k: abs(result["outcome"][k] - ref["outcome"][k]) for k in OUTCOMES}
+    in_se = max(diff[k] / se[k] for k in OUTCOMES)
+    return max(errs) <= TOLERANCE and in_se <= OUTCOME_SE_FRACTION, max(errs), max(diff.values()), in_se
 
 
 def main() -> dict:
@@ -110,19 +127,20 @@ def main() -> dict:
         cells = "".join(f"{100 * comps[v][k].set[key]:11.3f} [{100 * comps[v][k].worst_case[key]:8.3f}]"
                         for v in coarse for k in ("baseline", "tlac"))
         print(f"{key[0]:24s}{key[1]:5s}{cells}")
-    print("TLAC outcome [%]:")
+    se = outcome_standard_errors(ref["terms"], strata(study_cases()))
+    print(f"TLAC outcome [%] (standard error over the seeds at {label(ref_variant)}: "
+          + ", ".join(f"{k} {se[k]:.3f}" for k in OUTCOMES) + "):")
     for v in VARIANTS:
         print(f"  {label(v)}: " + ", ".join(f"{k} {x:+.3f}" for k, x in results[v]["outcome"].items()))
-    out = {"wall_s": {label(v): results[v]["wall_s"] for v in VARIANTS}}
+    out = {"wall_s": {label(v): results[v]["wall_s"] for v in VARIANTS}, "outcome_se": se}
     for v in coarse:
-        ok, err, pp, rel = meets(results[v], ref)
-        out[label(v)] = {"meets": ok, "max_set_error_pct": 100 * err, "max_outcome_pp": pp,
-                         "max_outcome_rel_pct": 100 * rel}
+        ok, err, pp, in_se = meets(results[v], ref, se)
+        out[label(v)] = {"meets": ok, "max_set_error_pct": 100 * err, "max_outcome_pp": pp, "max_outcome_in_se": in_se}
         print(f"{label(v)}: largest set-average error {100 * err:.3f} %, largest outcome difference {pp:.3f} pp "
-              f"({100 * rel:.2f} % of its value) -> {'meets' if ok else 'fails'} the criterion (1 %); "
+              f"({in_se:.2f} standard errors) -> {'meets' if ok else 'fails'} the criterion (1 %, 1/3); "
               f"wall {results[v]['wall_s']:.0f} s")
     passing = [v for v in coarse if out[label(v)]["meets"]]
-    chosen = max(passing, key=lambda v: (v[0], v[1] == "rk3"), default=ref_variant)
+    chosen = max(passing, key=lambda v: (v[0], -SimulationConfig(integrator=v[1]).order), default=ref_variant)
     print(f"cheapest variant meeting the criterion: {label(chosen)}")
     out["chosen"] = {"dt": chosen[0], "integrator": chosen[1]}
     out["max_abs_outcome"] = {label(v): float(np.max(np.abs(list(results[v]["outcome"].values())))) for v in VARIANTS}

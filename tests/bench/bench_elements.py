@@ -18,9 +18,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from bench_convergence import TRANSIENT, _outcome, meets, study_cases
+from bench_convergence import TRANSIENT, meets, outcome_of, strata, study_cases
 
-from tlac_core.analysis.convergence import statistics
+from tlac_core.analysis.convergence import outcome_standard_errors, statistics
 from tlac_core.control.baseline import schedule_for
 from tlac_core.control.tlac import TlacParams
 from tlac_core.paths import resolve_cache_dir
@@ -45,7 +45,7 @@ def run_count(n: int, root: str) -> dict:
     return {"n": n, "wall_s": time.perf_counter() - t0,
             "baseline": statistics(run.baseline.time, run.baseline.channels, TRANSIENT),
             "tlac": statistics(run.tlac.time, run.tlac.channels, TRANSIENT),
-            "outcome": _outcome(run.baseline, run.tlac, keep)}
+            **outcome_of(run.baseline, run.tlac, keep)}
 
 
 def steady_figures(n: int) -> dict:
@@ -64,17 +64,18 @@ def main() -> dict:
             2, mp_context=multiprocessing.get_context("spawn")) as ex:
         results = {r["n"]: r for r in ex.map(run_count, COUNTS, [tmp] * len(COUNTS))}
     ref = results[COUNTS[0]]
-    out = {}
+    se = outcome_standard_errors(ref["terms"], strata(study_cases()))
+    out = {"outcome_se": se}
     for n in COUNTS:
         steady = steady_figures(n)
         row = {**steady, **results[n]["outcome"], "wall_s": results[n]["wall_s"]}
         if n != COUNTS[0]:
-            ok, err, pp, rel = meets(results[n], ref)
-            row.update(meets=ok, max_set_error_pct=100 * err, max_outcome_pp=pp, max_outcome_rel_pct=100 * rel)
+            ok, err, pp, in_se = meets(results[n], ref, se)
+            row.update(meets=ok, max_set_error_pct=100 * err, max_outcome_pp=pp, max_outcome_in_se=in_se)
         out[f"n{n}"] = row
         errs = "" if n == COUNTS[0] else (f"; largest set-average error {row['max_set_error_pct']:.3f} %, outcome "
-                                          f"{row['max_outcome_pp']:.3f} pp ({row['max_outcome_rel_pct']:.2f} % of its "
-                                          f"value): {'meets' if row['meets'] else 'fails'} the criterion")
+                                          f"{row['max_outcome_pp']:.3f} pp ({row['max_outcome_in_se']:.2f} standard "
+                                          f"errors): {'meets' if row['meets'] else 'fails'} the criterion")
         print(f"{n:2d} elements: Cp max {steady['cp_max']:.4f}, thrust peak {steady['thrust_peak_mn']:.3f} MN, energy "
               f"loss {row['energy_loss_pct']:.3f} %, derated {row['derated_pct']:.2f} %{errs}", flush=True)
     out["steady"] = {n: steady_figures(n) for n in STEADY_COUNTS}

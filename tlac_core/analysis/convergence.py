@@ -14,7 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["LOAD_CHANNELS", "STATISTICS", "statistics", "relative_errors", "Comparison"]
+__all__ = ["LOAD_CHANNELS", "STATISTICS", "OUTCOMES", "statistics", "relative_errors", "Comparison", "outcome_terms",
+           "outcomes", "outcome_standard_errors"]
 
 #: channels compared (loads, deflections and the controlled quantities)
 LOAD_CHANNELS = ("blade_root_moop_1", "blade_root_mip_1", "flap_deflection_1", "tower_base_fa",
@@ -66,3 +67,48 @@ def relative_errors(stats: Mapping[tuple[str, str], np.ndarray],
         set_err[key] = float(abs(val.mean() - ref.mean()) / scale_set) if scale_set > 0 else 0.0
         worst[key] = float(np.max(np.abs(val - ref) / scale_case))
     return Comparison(set_err, worst)
+
+
+#: the TLAC outcome of a study variant (percent): energy loss, time derated, and the change of the
+#: mean over cases of the 10-minute tower-bottom fore-aft maximum
+OUTCOMES = ("energy_loss_pct", "derated_pct", "tower_max_change_pct")
+
+
+def outcome_terms(base: Mapping[str, np.ndarray], tlac: Mapping[str, np.ndarray], keep: np.ndarray) -> np.ndarray:
+    """(5, n) per-case terms of the outcome, from the paired baseline and TLAC channels (n, n_t)
+    after the transient (``keep``, (n_t,) bool): mean electrical power of each, the fraction of
+    time derated, and the tower-bottom fore-aft maximum of each."""
+    p_b = np.asarray(base["power_electrical"], float)[:, keep].mean(axis=1)
+    p_t = np.asarray(tlac["power_electrical"], float)[:, keep].mean(axis=1)
+    derated = np.asarray(tlac["tlac_active"], float)[:, keep].mean(axis=1)
+    m_b = np.asarray(base["tower_base_fa"], float)[:, keep].max(axis=1)
+    m_t = np.asarray(tlac["tower_base_fa"], float)[:, keep].max(axis=1)
+    return np.stack([p_b, p_t, derated, m_b, m_t])
+
+
+def outcomes(terms: np.ndarray) -> dict[str, np.ndarray]:
+    """The OUTCOMES [%] of terms (5, n) or of resamples (5, n_boot, n): over the last axis, the
+    energy loss 100 (1 - sum P_tlac / sum P_base), the mean time derated, and the change of the
+    mean tower maximum."""
+    p_b, p_t, derated, m_b, m_t = terms.mean(axis=-1)
+    return {"energy_loss_pct": 100.0 * (1.0 - p_t / p_b), "derated_pct": 100.0 * derated,
+            "tower_max_change_pct": 100.0 * (m_t / m_b - 1.0)}
+
+
+def outcome_standard_errors(terms: np.ndarray, strata: Sequence, n_boot: int = 4000,
+                            seed: int | np.random.Generator = 0) -> dict[str, float]:
+    """Bootstrap standard error [%] of each outcome over the seeds: each resample draws, within each
+    stratum (a case's model and wind speed, ``strata`` (n,)), as many cases as it holds, with
+    replacement. The thresholds stay those of the runs, so their own scatter from seed to seed
+    is left out, and the plug-in bootstrap's variance is (m - 1)/m of the unbiased one for m
+    cases a stratum: both make the error small rather than large."""
+    terms = np.asarray(terms, float)
+    labels = np.asarray([str(s) for s in strata])
+    if terms.ndim != 2 or terms.shape[1] != labels.size:
+        raise ValueError(f"terms {terms.shape} do not match {labels.size} strata")
+    rng = np.random.default_rng(seed)
+    idx = np.empty((n_boot, labels.size), np.intp)
+    for label in np.unique(labels):
+        members = np.flatnonzero(labels == label)
+        idx[:, members] = members[rng.integers(0, members.size, (n_boot, members.size))]
+    return {k: float(np.std(v)) for k, v in outcomes(terms[:, idx]).items()}

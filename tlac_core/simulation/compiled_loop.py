@@ -90,11 +90,11 @@ def _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
     """The plant's part of step ``k``: the Runge-Kutta step and the next measurement into ``chan`` and
     ``hub`` (views of ``sig``). With ``twin``, only the leaders are integrated, in compact arrays,
     and every case takes its leader's states and measurement. False when a state is not finite."""
-    lag_half, lag_end, limits, fa, buf, time_row, rk3 = plant
+    lag_half, lag_end, limits, fa, buf, time_row, order = plant
     t_next = (k + 1) * dt
     measure_next = k + 1 < n_steps
     if twin is None:
-        ok = _advance(x, torque, demand[0], demand[1], k1, rk3, k * dt, dt, t_next, lag_half, lag_end, limits, fa,
+        ok = _advance(x, torque, demand[0], demand[1], k1, order, k * dt, dt, t_next, lag_half, lag_end, limits, fa,
                       buf, measure_next, chan, hub)
     else:
         leaders, slot, lead, x_c, q_c, k1_c, d_c, chan_c, hub_c, fa_c, buf_c = twin
@@ -105,7 +105,7 @@ def _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
             q_c[i] = torque[c]
             d_c[0, i] = demand[0, c]
             d_c[1, i] = demand[1, c]
-        ok = _advance(x_c, q_c, d_c[0], d_c[1], k1_c, rk3, k * dt, dt, t_next, lag_half, lag_end, limits, fa_c,
+        ok = _advance(x_c, q_c, d_c[0], d_c[1], k1_c, order, k * dt, dt, t_next, lag_half, lag_end, limits, fa_c,
                       buf_c, measure_next, chan_c, hub_c)
         for c in range(lead.size):
             i = slot[lead[c]]
@@ -173,7 +173,7 @@ class CompiledLoop:
         self.rec = (rows(recorder.names), recorder.acc, recorder.weight, recorder.edges, recorder.has_edge,
                     recorder.d)
         self.plant = (float(lag_half), float(lag_end), plant.limits, plant.fixed, plant.buf, self.rows["time"],
-                      plant.rk3)
+                      plant.order)
         self.dt = float(dt)
         # the plant step writes the next measurement into these views (the matrix's first rows)
         self.chan, self.hub = self.sig[: len(channel_names)], self.sig[self.rows["hub_wind_speed"]]

@@ -2,8 +2,8 @@
 
 :func:`tlac_core.simulation.engine.simulate` runs, per step, the stages (Python objects behind
 the :class:`~tlac_core.control.stage.Stage` protocol) and then the plant: two element-position
-evaluations and wind samples, two (rk3) or three (rk4) derivative evaluations, the Runge-Kutta
-update, the servo limits and the next step's measurement (a derivative evaluation, the load
+evaluations and wind samples and two (rk3) or three (rk4) derivative evaluations, or one and one
+(heun), the Runge-Kutta update, the servo limits and the next step's measurement (a derivative evaluation, the load
 channels and the hub wind).
 Driven from numpy, those cost about 0.25 ms of array overhead per step on top of the kernels;
 here they are one call to :func:`_advance`, which calls the same kernels
@@ -73,12 +73,13 @@ def _measure(x, pitch_ref, torque, inflow, t, fa, buf, k1, channels, hub):
 
 
 @_jit
-def _advance(x, torque, pitch_ref, torque_ref, k1, rk3, t, dt, t_next, lag_half, lag_end, limits, fa, buf,
+def _advance(x, torque, pitch_ref, torque_ref, k1, order, t, dt, t_next, lag_half, lag_end, limits, fa, buf,
              measure_next, channels, hub):
     """One Runge-Kutta step of states ``x`` (n, n_states) and generator torque ``torque`` (n,),
     both updated in place, from the rate ``k1`` of the step-start measurement (its pitch-rate
-    column recomputed for the new ``pitch_ref``): classical RK4, or with ``rk3`` Kutta's third
-    order (no second half-step stage); with ``measure_next`` the measurement at the new states
+    column recomputed for the new ``pitch_ref``): by ``order``, Heun's trapezoidal rule (2: the end
+    stage at the Euler step, one wind sample), Kutta's third order (3: no second half-step stage)
+    or the classical RK4 (4); with ``measure_next`` the measurement at the new states
     follows at time ``t_next`` (the end sample's wind, as the engine's numpy path does; the hub
     wind at ``t_next``, which is (k + 1) dt there, not t + dt). Returns False when a mechanical
     state is not finite (the measurement is then skipped)."""
@@ -88,29 +89,34 @@ def _advance(x, torque, pitch_ref, torque_ref, k1, rk3, t, dt, t_next, lag_half,
         k1[c, 11] = _servo(x[c, 10], x[c, 11], pitch_ref[c], fa.par)
         buf.q_half[c] = torque_ref[c] + (torque[c] - torque_ref[c]) * lag_half
         buf.q_end[c] = torque_ref[c] + (torque[c] - torque_ref[c]) * lag_end
-    for c in range(n):
-        for i in range(m):
-            buf.x2[c, i] = x[c, i] + h * k1[c, i]
-    buf.t_half[:] = t + h
-    _sample_at(buf.x2, buf.t_half, buf.pos, fa, buf.inflow_half)
     n_el = fa.geo.shape[1]
-    ih = buf.inflow_half
-    u_h, v_h, w_h = ih[0].reshape((n, 3, n_el)), ih[1].reshape((n, 3, n_el)), ih[2].reshape((n, 3, n_el))
-    _derivatives(buf.x2, pitch_ref, buf.q_half, u_h, v_h, w_h, fa.geo, fa.cl, fa.cd, fa.par, buf.k2, buf.sums,
-                 buf.acc_f, buf.case, buf.no_elem)
-    if rk3:  # Kutta's third order: the end stage at x + dt (2 k2 - k1)
+    if order == 2:  # Heun: the end stage at the Euler step, no half-step stage
         for c in range(n):
             for i in range(m):
-                buf.x2[c, i] = x[c, i] + hd * (2.0 * buf.k2[c, i] - k1[c, i])
+                buf.x2[c, i] = x[c, i] + hd * k1[c, i]
     else:
         for c in range(n):
             for i in range(m):
-                buf.x2[c, i] = x[c, i] + h * buf.k2[c, i]
-        _derivatives(buf.x2, pitch_ref, buf.q_half, u_h, v_h, w_h, fa.geo, fa.cl, fa.cd, fa.par, buf.k3, buf.sums,
+                buf.x2[c, i] = x[c, i] + h * k1[c, i]
+        buf.t_half[:] = t + h
+        _sample_at(buf.x2, buf.t_half, buf.pos, fa, buf.inflow_half)
+        ih = buf.inflow_half
+        u_h, v_h, w_h = ih[0].reshape((n, 3, n_el)), ih[1].reshape((n, 3, n_el)), ih[2].reshape((n, 3, n_el))
+        _derivatives(buf.x2, pitch_ref, buf.q_half, u_h, v_h, w_h, fa.geo, fa.cl, fa.cd, fa.par, buf.k2, buf.sums,
                      buf.acc_f, buf.case, buf.no_elem)
-        for c in range(n):
-            for i in range(m):
-                buf.x2[c, i] = x[c, i] + hd * buf.k3[c, i]
+        if order == 3:  # Kutta's third order: the end stage at x + dt (2 k2 - k1)
+            for c in range(n):
+                for i in range(m):
+                    buf.x2[c, i] = x[c, i] + hd * (2.0 * buf.k2[c, i] - k1[c, i])
+        else:
+            for c in range(n):
+                for i in range(m):
+                    buf.x2[c, i] = x[c, i] + h * buf.k2[c, i]
+            _derivatives(buf.x2, pitch_ref, buf.q_half, u_h, v_h, w_h, fa.geo, fa.cl, fa.cd, fa.par, buf.k3,
+                         buf.sums, buf.acc_f, buf.case, buf.no_elem)
+            for c in range(n):
+                for i in range(m):
+                    buf.x2[c, i] = x[c, i] + hd * buf.k3[c, i]
     buf.t_end[:] = t + dt
     _sample_at(buf.x2, buf.t_end, buf.pos, fa, buf.inflow_end)
     ie = buf.inflow_end
@@ -120,7 +126,9 @@ def _advance(x, torque, pitch_ref, torque_ref, k1, rk3, t, dt, t_next, lag_half,
     finite = True
     for c in range(n):
         for i in range(m):
-            if rk3:
+            if order == 2:
+                x[c, i] = x[c, i] + h * (k1[c, i] + buf.k4[c, i])
+            elif order == 3:
                 x[c, i] = x[c, i] + d6 * (k1[c, i] + 4.0 * buf.k2[c, i] + buf.k4[c, i])
             else:
                 x[c, i] = x[c, i] + d6 * (k1[c, i] + 2.0 * (buf.k2[c, i] + buf.k3[c, i]) + buf.k4[c, i])
@@ -153,7 +161,7 @@ class CompiledPlant:
     """The plant side of :func:`~tlac_core.simulation.engine.simulate` for one batch: the
     arguments of the model's and the field's kernels, and the scratch arrays of a step."""
 
-    def __init__(self, model: TurbineModel, field: WindField, integrator: str):
+    def __init__(self, model: TurbineModel, field: WindField, order: int):
         n, n_el, m = field.n_cases, model.n_elements, model.layout.size
         b = field.box
         self.fixed = _Fixed(
@@ -162,7 +170,7 @@ class CompiledPlant:
             field.sigma_u, field._cos, field._sin, field.dx, float(b.dy), float(b.dz), float(field._inv_zh),
             field.deterministic, field._profile, field._profile_row)
         self.buf = _scratch(n, n_el, m)
-        self.rk3 = integrator == "rk3"  #: SimulationConfig.integrator: Kutta's third order, else RK4
+        self.order = order  #: SimulationConfig.order: 2 Heun, 3 Kutta's third order, 4 the classical RK4
         ps = model.turbine.pitch_servo
         self.limits = np.array([ps.min_angle, ps.max_angle, ps.max_rate], dtype=float)
         self.n_channels = len(model.channel_names)
@@ -190,7 +198,7 @@ class CompiledPlant:
         (finite, the next measurement's channels (n_channels, n), its hub wind (n,))."""
         n = x.shape[0]
         channels, hub = np.empty((self.n_channels, n)), np.empty(n)
-        ok = _advance(x, torque, _f64(pitch_ref), _f64(torque_ref), k1, self.rk3, float(t), float(dt), float(t_next),
+        ok = _advance(x, torque, _f64(pitch_ref), _f64(torque_ref), k1, self.order, float(t), float(dt), float(t_next),
                       float(lag_half), float(lag_end), self.limits, self.fixed, self.buf, bool(measure_next), channels,
                       hub)
         return ok, channels, hub

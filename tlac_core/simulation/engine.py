@@ -88,7 +88,7 @@ def simulate(
     tau = model.turbine.generator.time_constant
     x = np.array(x0, dtype=float)
     torque = np.array(torque0, dtype=float)
-    plant = (_CompiledPlant if compiled else _NumpyPlant)(model, field, tau, dt, sim.integrator)
+    plant = (_CompiledPlant if compiled else _NumpyPlant)(model, field, tau, dt, sim.order)
 
     pitch_ref = x[:, L.PITCH].copy()
     signals = plant.measure(0.0, x, pitch_ref, torque)
@@ -170,12 +170,13 @@ def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, d
 class _NumpyPlant:
     """The plant's part of a step driven from numpy (the reference path).
 
-    ``measure`` gives the signals at the step start; ``advance`` integrates over the step (RK3/RK4,
-    states updated in place) and keeps the next step's measurement in ``next_signals``."""
+    ``measure`` gives the signals at the step start; ``advance`` integrates over the step (Heun,
+    RK3 or RK4 by ``order``, SimulationConfig.order; states updated in place) and keeps the next
+    step's measurement in ``next_signals``."""
 
-    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, integrator: str):
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, order: int):
         self.model, self.field, self.tau, self.dt = model, field, tau, dt
-        self.rk3 = integrator == "rk3"
+        self.order = order
         n = field.n_cases
         self._hub = (np.zeros((n, 1)),) * 3
         self.k1: np.ndarray | None = None
@@ -201,17 +202,25 @@ class _NumpyPlant:
         k1[:, L.PITCH_RATE] = model.pitch_acceleration(x, pitch_ref)
         q_half = _torque_lag(torque, torque_ref, self.tau, 0.5 * dt)
         q_end = _torque_lag(torque, torque_ref, self.tau, dt)
-        x2 = x + 0.5 * dt * k1
-        inflow_half = field.sample(t + 0.5 * dt, *model.element_positions(x2))
-        k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
-        if self.rk3:  # Kutta's third order: the end stage at x + dt (2 k2 - k1)
-            x4 = x + dt * (2.0 * k2 - k1)
+        if self.order == 2:  # Heun: the end stage at the Euler step, no half-step stage
+            x4 = x + dt * k1
         else:
-            k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
-            x4 = x + dt * k3
+            x2 = x + 0.5 * dt * k1
+            inflow_half = field.sample(t + 0.5 * dt, *model.element_positions(x2))
+            k2 = model.derivatives(x2, pitch_ref, q_half, inflow_half).dx
+            if self.order == 3:  # Kutta's third order: the end stage at x + dt (2 k2 - k1)
+                x4 = x + dt * (2.0 * k2 - k1)
+            else:
+                k3 = model.derivatives(x + 0.5 * dt * k2, pitch_ref, q_half, inflow_half).dx
+                x4 = x + dt * k3
         inflow_end = field.sample(t + dt, *model.element_positions(x4))
         k4 = model.derivatives(x4, pitch_ref, q_end, inflow_end).dx
-        x += (dt / 6.0) * ((k1 + 4.0 * k2 + k4) if self.rk3 else (k1 + 2.0 * (k2 + k3) + k4))
+        if self.order == 2:
+            x += (0.5 * dt) * (k1 + k4)
+        elif self.order == 3:
+            x += (dt / 6.0) * (k1 + 4.0 * k2 + k4)
+        else:
+            x += (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         model.enforce_limits(x)
         torque[:] = q_end
         if not np.all(np.isfinite(x[:, : L.INDUCTION])):
@@ -224,10 +233,10 @@ class _NumpyPlant:
 class _CompiledPlant:
     """The same as :class:`_NumpyPlant`, each step one compiled call."""
 
-    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, integrator: str):
+    def __init__(self, model: TurbineModel, field: WindField, tau: float, dt: float, order: int):
         from tlac_core.simulation.compiled_step import CompiledPlant  # numba compiles on first use
 
-        self.plant = CompiledPlant(model, field, integrator)
+        self.plant = CompiledPlant(model, field, order)
         self.names = model.channel_names
         self.dt = dt
         self.lag_half = math.exp(-0.5 * dt / tau) if tau > 0 else 0.0

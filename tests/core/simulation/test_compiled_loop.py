@@ -62,7 +62,7 @@ def _run(setup, plant, whole_loop, duration=40.0, x0=None):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, integrator", [("baseline", "rk3"), ("torque", "rk3"), ("speed", "rk3"),
-                                              ("speed", "rk4")])
+                                              ("speed", "rk4"), ("speed", "heun")])
 def test_the_compiled_loop_records_what_the_step_loop_records(plant, kind, integrator):
     setup = _setup(kind, integrator)
     assert CompiledLoop.supports(setup.stages(plant[0], CASES, plant[4]))

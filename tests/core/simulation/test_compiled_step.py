@@ -40,7 +40,7 @@ def batch(tmp_path_factory):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("integrator", ["rk3", "rk4"])
+@pytest.mark.parametrize("integrator", ["heun", "rk3", "rk4"])
 def test_compiled_and_numpy_plant_steps_record_the_same_channels(batch, integrator):
     setup, *rest = batch
     raw = setup.estimator.replace(calibrate=False)  # the packaged calibration is the default integrator's
