@@ -251,10 +251,10 @@ class SimulationConfig(Params):
 
     dt: float = param(0.05, unit="s", help="fixed integration and controller step", lo=0.005, hi=0.1)
     output_dt: float = param(0.1, unit="s", help="stored sample interval (anti-aliased)", lo=0.005, hi=1.0)
-    integrator: str = param("rk3", help="the plant's Runge-Kutta scheme: Kutta's third order (rk3: three derivative "
-                                        "evaluations a step, the step start's measurement one of them, and two wind "
-                                        "samples), the classical fourth order (rk4: four, two samples) or Heun's "
-                                        "second order (heun, the trapezoidal rule: two, one sample)",
+    integrator: str = param("heun", help="the plant's Runge-Kutta scheme: Heun's second order (heun, the trapezoidal "
+                                         "rule: two derivative evaluations a step, the step start's measurement one "
+                                         "of them, and one wind sample), Kutta's third order (rk3: three, two "
+                                         "samples) or the classical fourth order (rk4: four, two samples)",
                             choices=("heun", "rk3", "rk4"))
 
     def _check(self) -> None:

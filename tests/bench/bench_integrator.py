@@ -1,11 +1,13 @@
-"""The time loop with Kutta's third order (the default) against the classical RK4, side by side.
+"""The time loop with Heun's second order (the default) against Kutta's third order (the default
+before) and the classical RK4, side by side.
 
-One batch of the 18 first reference cases over their full 700 s, baseline, run twice in one
-process (in two threads that take turns): the loops advance in alternation, a chunk of 200 steps
+One batch of the 18 first reference cases over their full 700 s, baseline, run once per scheme
+in one process (in threads that take turns): the loops advance in alternation, a chunk of 200 steps
 (the engine's progress interval) each, and each chunk's CPU time (``time.thread_time``) is its
 own loop's. On a shared machine whose speed drifts within seconds, whole runs of the two,
 even alternated, differ by more than the gain; chunks a tenth of a second apart see the same
-machine. Printed: each loop's CPU seconds, their ratio, and the median ratio of the chunk pairs.
+machine. Printed: each loop's CPU seconds, its ratio to the first's, and the median ratio of
+their chunk pairs.
 The batch's set-up (kernel loads, the initial conditions) and its rotor average are not timed.
 Boxes come from ``$TLAC_CACHE_DIR`` (built on first use).
 """
@@ -23,13 +25,17 @@ from tlac_core.simulation.runner import run_batch
 from tlac_core.simulation.setup import default_setup
 
 N_CASES = 18
-KINDS = ("rk3", "rk4")
+KINDS = ("heun", "rk3", "rk4")
 
 
 def alternated(setups: list, cases, cache) -> list[list[float]]:
     """CPU seconds of each chunk of each setup's run, the runs taking turns chunk by chunk."""
     cond = threading.Condition()
-    state = {"turn": 0, "done": [False] * len(setups)}
+    n = len(setups)
+    state = {"turn": 0, "done": [False] * n}
+
+    def next_turn(i: int) -> int:  # the next loop still running after loop i (i itself if none)
+        return next((k % n for k in range(i + 1, i + n + 1) if not state["done"][k % n]), i)
     chunks: list[list[float]] = [[] for _ in setups]
     errors: list[BaseException] = []
 
@@ -40,9 +46,9 @@ def alternated(setups: list, cases, cache) -> list[list[float]]:
             if start[0] is not None:
                 chunks[i].append(time.thread_time() - start[0])
             with cond:
-                state["turn"] = 1 - i
+                state["turn"] = next_turn(i)
                 cond.notify_all()
-                cond.wait_for(lambda: state["turn"] == i or state["done"][1 - i])
+                cond.wait_for(lambda: state["turn"] == i)
             start[0] = time.thread_time()
 
         try:
@@ -54,7 +60,7 @@ def alternated(setups: list, cases, cache) -> list[list[float]]:
         finally:
             with cond:
                 state["done"][i] = True
-                state["turn"] = 1 - i
+                state["turn"] = next_turn(i)
                 cond.notify_all()
 
     threads = [threading.Thread(target=run, args=(i,)) for i in range(len(setups))]
@@ -76,11 +82,15 @@ def main() -> dict:
         run_batch(s, cases[:1], cache)
     chunks = alternated(setups, cases, cache)
     total = [sum(c) for c in chunks]
-    pairs = [a / b for a, b in zip(*chunks, strict=True)]
-    print(f"{N_CASES} cases x {cases[0].duration:g} s, the compiled loop's CPU time in {len(pairs)} alternated chunks:")
+    n_pairs = min(len(c) for c in chunks)
+    print(f"{N_CASES} cases x {cases[0].duration:g} s, the compiled loop's CPU time in {n_pairs} alternated chunks:")
+    out = {"cpu_s": dict(zip(KINDS, total, strict=True))}
     for k, t in zip(KINDS, total, strict=True):
         print(f"  {k}: {t:.2f} CPU-s")
-    ratio, median = total[0] / total[1], statistics.median(pairs)
-    print(f"  {KINDS[0]} / {KINDS[1]}: {ratio:.3f} (chunk pairs: median {median:.3f}, "
-          f"{min(pairs):.3f}-{max(pairs):.3f})")
-    return {"cpu_s": dict(zip(KINDS, total, strict=True)), "ratio": ratio, "chunk_ratio_median": median}
+    for j in range(1, len(KINDS)):
+        pairs = [a / b for a, b in zip(chunks[0][:n_pairs], chunks[j][:n_pairs], strict=True)]
+        ratio, median = total[0] / total[j], statistics.median(pairs)
+        print(f"  {KINDS[0]} / {KINDS[j]}: {ratio:.3f} (chunk pairs: median {median:.3f}, "
+              f"{min(pairs):.3f}-{max(pairs):.3f})")
+        out[f"{KINDS[0]}/{KINDS[j]}"] = {"ratio": ratio, "chunk_ratio_median": median}
+    return out

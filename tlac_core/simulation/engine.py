@@ -6,15 +6,18 @@ All cases of a set advance together (a leading case axis everywhere). Per step o
    measurements (every load channel);
 2. run the stages in order (estimator, supervisor, baseline controller): each reads signals and
    writes its outputs into the shared signal mapping;
-3. integrate the plant over the step with Runge-Kutta (``SimulationConfig.integrator``: Kutta's
-   third order, stages at the start, the half step and the end, or the classical fourth order,
-   two stages at the half step), the pitch demand held (zero-order hold) and the generator
-   torque following its demand through the first-order lag, integrated exactly (its time
-   constant is below the step). The half-step stages share one wind sample, and the end stage's
-   sample serves the next step's start: their blade positions differ by O(dt^2 dOmega/dt),
-   millimetres at the tip, while each sample costs a fifth of a step. The third order is as
-   accurate as the fourth at the default step (tests/bench/bench_convergence.py: the error
-   there is not the integration's) for one derivative evaluation fewer.
+3. integrate the plant over the step with Runge-Kutta (``SimulationConfig.integrator``: Heun's
+   second order, stages at the start and at the Euler step's end; Kutta's third order, stages
+   at the start, the half step and the end; or the classical fourth order, two stages at the
+   half step), the pitch demand held (zero-order hold) and the generator torque following its
+   demand through the first-order lag, integrated exactly (its time constant is below the
+   step). The half-step stages share one wind sample, and the end stage's sample serves the next
+   step's start: their blade positions differ by O(dt^2 dOmega/dt), millimetres at the tip,
+   while each sample costs a fifth of a step. At the default step the three schemes are about
+   equally accurate (tests/bench/bench_convergence.py: the error there is not the
+   integration's, it is the stages' sampling at 1/dt and the hold), so the default is Heun's:
+   one wind sample and two derivative evaluations a step, against two and three for the third
+   order.
 
 Recording: every channel and every stage output is filtered and decimated to ``output_dt``
 (tlac_core/simulation/recorder.py). The field's actual rotor average (U_eff, delta_v, delta_h) is

@@ -31,13 +31,13 @@ from tlac_core.turbine.model import TurbineModel
 
 __all__ = ["MODEL_VERSION", "CONTROLLER_STAGES", "Setup", "default_setup"]
 
-#: Bump when a change to the physics or the controllers changes results of unchanged inputs (6: the
-#: default integrator became Kutta's third order), then
+#: Bump when a change to the physics or the controllers changes results of unchanged inputs (7: the
+#: default integrator became Heun's second order), then
 #: re-record GOLDEN_RUN (``python -m tlac_core.simulation.golden``; tests/core/simulation/
 #: test_golden_run.py fails when the physics changed and this was not bumped).
-MODEL_VERSION = 6
+MODEL_VERSION = 7
 #: (MODEL_VERSION it was recorded with, digest of the golden run's stored channels).
-GOLDEN_RUN = (6, "1da21500ced22d47")
+GOLDEN_RUN = (7, "658dd087af13529e")
 
 #: the closed loop's controller stage (DTUWEC oracle hook)
 CONTROLLER_STAGES = ("baseline", "dtuwec")

@@ -1,7 +1,7 @@
 """The default integration and controller step meets the convergence criterion of the study in
 tests/bench/bench_convergence.py on a short turbulent case: every set-average figure (mean, std,
 max of the load channels after the transient) within 1 % of the run at dt = 0.025 s with the
-classical RK4 (the default is Kutta's third order at 0.05 s).
+classical RK4 (the default is Heun's second order at 0.05 s).
 
 Independent expectation: a converged discretisation changes by less than its tolerance when the
 step is refined (here 2 to 4 times); nothing is compared with our own recorded output.
