@@ -275,7 +275,9 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
     for idx in by_setup.values():
         for i, key in zip(idx, run_keys(store, items[idx[0]][0], [items[i][1] for i in idx]), strict=True):
             keys[i] = key
-    todo = [i for i, k in enumerate(keys) if not store.contains(k) or store.get(k) is None]
+    # a stored case is checked (a corrupt one quarantined and run again), not decoded: a get was a
+    # tenth of a second per 10 stored runs, twice over when the caller then loads them
+    todo = [i for i, k in enumerate(keys) if not store.contains(k) or not store.verify(k)]
     todo_unique = list(dict.fromkeys(keys[i] for i in todo))  # the same case twice runs once
     first = {k: i for i, k in reversed(list(enumerate(keys)))}
     missing = [first[k] for k in todo_unique]

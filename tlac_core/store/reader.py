@@ -40,6 +40,23 @@ def forget(root: str, key: str) -> None:
 def load_entry(root: str, key: str, d: Path, st: os.stat_result) -> Entry:
     """Read and verify the entry directory ``d`` (``st`` = its lstat). Raises CorruptEntry with
     the reason when the entry is bad, OSError when it cannot be read (not proven bad)."""
+    rec, data, remember = _checked_payload(root, key, d, st)
+    arrays = decode_npz(data, rec["arrays"])
+    remember()
+    return Entry(key=key, arrays=arrays, meta=rec["meta"], summary=rec["summary"], spec=rec.get("spec"),
+                 created_utc=rec["created_utc"], record=rec)
+
+
+def check_entry(root: str, key: str, d: Path, st: os.stat_result) -> bool:
+    """:func:`load_entry`'s checks short of decoding the arrays (the record, the payload's size and
+    sha256): True, or raises as :func:`load_entry` does."""
+    _checked_payload(root, key, d, st)[2]()
+    return True
+
+
+def _checked_payload(root: str, key: str, d: Path, st: os.stat_result):
+    """(record, payload bytes, a callable that remembers the verified files' signature, so that the
+    next read in this process skips the sha256) of a sound entry; raises CorruptEntry or OSError."""
     if not stat.S_ISDIR(st.st_mode):
         raise CorruptEntry("the entry is not a directory (symlink or file)")
     try:
@@ -77,14 +94,15 @@ def load_entry(root: str, key: str, d: Path, st: os.stat_result) -> Entry:
             raise CorruptEntry(
                 f"data.npz sha256 is {found[:16]}…, meta.json says {digest[:16]}… (bit rot or tampering)"
             )
-    arrays = decode_npz(data, rec["arrays"])
-    if not cached and time.time() - max(mst.st_mtime_ns, pst.st_mtime_ns) / 1e9 > RACY_SECONDS:
-        with _VERIFIED_LOCK:
-            if len(_VERIFIED) >= _VERIFIED_MAX:
-                _VERIFIED.clear()
-            _VERIFIED[ck] = sig
-    return Entry(key=key, arrays=arrays, meta=rec["meta"], summary=rec["summary"], spec=rec.get("spec"),
-                 created_utc=rec["created_utc"], record=rec)
+
+    def remember() -> None:
+        if not cached and time.time() - max(mst.st_mtime_ns, pst.st_mtime_ns) / 1e9 > RACY_SECONDS:
+            with _VERIFIED_LOCK:
+                if len(_VERIFIED) >= _VERIFIED_MAX:
+                    _VERIFIED.clear()
+                _VERIFIED[ck] = sig
+
+    return rec, data, remember
 
 
 def scan_keys(objects: Path) -> set[str]:

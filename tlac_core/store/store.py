@@ -24,7 +24,7 @@ from .keys import FORMAT_VERSION, key_for, keys_varying, to_jsonable, validate_k
 from .maintenance import list_quarantined, quarantine_entry, sweep_dir, utcnow
 from .manifest import Manifest, Rows
 from .payload import Encoded, check_arrays, encode_arrays, encode_checked
-from .reader import forget, load_entry, read_rows, scan_keys
+from .reader import check_entry, forget, load_entry, read_rows, scan_keys
 
 __all__ = ["Store"]
 
@@ -182,6 +182,19 @@ class Store:
         """The verified entry ``key``, or None on a miss. Never raises for a bad entry: a corrupt
         one (size, checksum, parse, wrong key, pickle/object arrays) is quarantined and reads as
         a miss. Raises ConfigError only for a malformed key (before touching the filesystem)."""
+        return self._read(key, load_entry)
+
+    def verify(self, key: str) -> bool:
+        """True if entry ``key`` exists and passes :meth:`get`'s checks short of decoding its arrays
+        (record, payload size and sha256; a fifth of a get's time): what the runner asks of a case
+        it will not recompute. A corrupt entry is quarantined, as by :meth:`get`, and gives False.
+        (A payload whose checksum holds but whose arrays do not decode, which only a tampered
+        entry can be, is caught by the get that reads it.)"""
+        return self._read(key, check_entry) is not None
+
+    def _read(self, key: str, reader: Callable):
+        """``reader(root, key, directory, lstat)`` of entry ``key``, or None on a miss or a bad entry
+        (quarantined when proven corrupt)."""
         key = validate_key(key)
         d = self._objects / key[:2] / key
         try:
@@ -192,7 +205,7 @@ class Store:
             log.warning("entry %s… unreadable (%s); treated as a miss", key[:12], describe_oserror(exc))
             return None
         try:
-            return load_entry(str(self.root), key, d, st)
+            return reader(str(self.root), key, d, st)
         except CorruptEntry as exc:
             self._quarantine(key, str(exc), st.st_ino)
         except OSError as exc:

@@ -110,6 +110,29 @@ def test_stored_cases_are_not_recomputed_and_batching_does_not_change_numbers(tm
             assert np.array_equal(a[name], b[name]), name
 
 
+def test_a_corrupt_stored_case_is_run_again_and_sound_ones_are_checked_not_decoded(tmp_path, monkeypatch):
+    from tlac_core.store import reader
+
+    setup = default_setup(box=SHORT_BOX)
+    cache = tmp_path / "cache"
+    cases = _short_cases()[:2]
+    store = Store(tmp_path / "s")
+    first = run_cases(cases, setup, store, cache_dir=cache)
+    before = store.get(first.keys[1]).arrays["thrust"]
+    payload = store.path_of(first.keys[1]) / "data.npz"
+    data = bytearray(payload.read_bytes())
+    data[len(data) // 2] ^= 0xFF  # bit rot in the second case's payload
+    payload.write_bytes(bytes(data))
+    decoded = []
+    real = reader.decode_npz
+    monkeypatch.setattr(reader, "decode_npz", lambda *a: decoded.append(1) or real(*a))
+    again = run_cases(cases, setup, store, cache_dir=cache)
+    assert (again.computed, again.from_store) == (1, 1) and len(store.quarantined()) == 1
+    assert decoded == []  # the sound entry was checked (size, sha256), not decoded
+    assert np.array_equal(store.get(first.keys[1]).arrays["thrust"], before)  # the same run again
+    assert run_cases(cases, setup, store, cache_dir=cache).computed == 0
+
+
 def test_recorder_kernel_is_centred_and_the_edges_are_exact():
     """Triangular decimation by 2 of a ramp returns the ramp at the output times (zero phase),
     the edge outputs are the exact samples, and a constant stays constant."""

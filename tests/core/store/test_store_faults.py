@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from store_helpers import arrays_for, assert_intact, spawn, spec_for, tree, wait_for
 
-from tlac_core.store import Store, StoreError, key_for
+from tlac_core.store import Store, StoreError, key_for, reader
 from tlac_core.store import fsutil as fsutil_module
 
 
@@ -137,13 +137,14 @@ CORRUPTIONS = {
 }
 
 
+@pytest.mark.parametrize("read", ["get", "verify"])
 @pytest.mark.parametrize("name", list(CORRUPTIONS))
-def test_corrupt_entry_is_quarantined_and_recomputed(filled, name):
+def test_corrupt_entry_is_quarantined_and_recomputed(filled, name, read):
     store, keys = filled
     damage, reason = CORRUPTIONS[name]
     k = keys[1]
     damage(store.path_of(k))
-    assert store.get(k) is None  # a miss, no exception
+    assert getattr(store, read)(k) in (None, False)  # a miss, no exception
     assert not store.contains(k)
     reasons = _quarantine_reasons(store, k)
     assert len(reasons) == 1 and reason in reasons[0], reasons
@@ -153,6 +154,16 @@ def test_corrupt_entry_is_quarantined_and_recomputed(filled, name):
     assert_intact(store, [keys[0], keys[2]])
     assert store.put(k, arrays_for(k), spec=spec_for(1)) is True  # the recompute path
     assert_intact(store, keys)
+
+
+def test_verify_checks_an_entry_without_decoding_it(filled, monkeypatch):
+    store, keys = filled
+    decoded = []
+    real = reader.decode_npz
+    monkeypatch.setattr(reader, "decode_npz", lambda *a: decoded.append(1) or real(*a))
+    assert all(store.verify(k) for k in keys) and decoded == []
+    assert store.verify(key_for({"never": "stored"})) is False
+    assert store.get(keys[0]) is not None and decoded == [1]
 
 
 def test_corrupt_entry_is_replaced_by_put_directly(filled):
