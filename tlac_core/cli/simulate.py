@@ -54,7 +54,8 @@ def run(args) -> int:
         else:
             from tlac_core.workflow.tlac import run_tlac  # its analysis imports (pandas) only when used
 
-            run = run_tlac(store, params, cases, base, executor=ex, progress=update, thresholds=args.thresholds)
+            run = run_tlac(store, params, cases, base, executor=ex, progress=update, thresholds=args.thresholds,
+                           load_closed_loop=False)  # stored for later reading; the summary is all it prints
             summary = run.tlac_summary
             if run.baseline_summary.computed and not args.json:
                 print(f"baseline: {run.baseline_summary.computed} case(s) computed; thresholds {run.threshold_mode} "

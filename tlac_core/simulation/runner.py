@@ -119,8 +119,16 @@ def _worker_ready() -> None:
     kernels' modules, and it imports numba (see :func:`process_pool`; tlac_core defers numba to
     its first kernel call, :mod:`tlac_core._jit`); and a watchdog ends the worker once its parent
     is gone (the pool of a killed job, e.g. a dashboard Cancel, would otherwise stay, idle, for ever).
-    At the pool's shutdown the worker ends without the interpreter's teardown (:func:`_exit_now`)."""
+    At the pool's shutdown the worker ends without the interpreter's teardown (:func:`_exit_now`).
+
+    It also calls a compiled kernel: numba's first load of one initialises its lowering registries
+    (about 0.6 s, scipy.linalg's import from its BLAS check among it), which the first batch
+    would otherwise spend after its submit, and a TLAC run's parent fits its thresholds for a
+    second or two before it submits."""
     _jit.activate()
+    from tlac_core._hermite import hermite
+
+    hermite(0.0, 0.0, 1.0, 0.0, 0.5)
     atexit.register(_exit_now)  # after numba's own handlers: it runs first, and they never do
     spawner = multiprocessing.parent_process()  # its pid was recorded at the spawn (the parent may be gone now)
     parent = spawner.pid if spawner is not None else os.getppid()

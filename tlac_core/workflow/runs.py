@@ -55,9 +55,10 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
 
 
 def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, progress=None,
-                cache_dir=None, time_limit: float | None = None,
-                batch_size: int = DEFAULT_BATCH) -> tuple[RunData, RunSummary]:
-    """Run the missing cases (within ``time_limit`` [s]), then load all of them."""
+                cache_dir=None, time_limit: float | None = None, batch_size: int = DEFAULT_BATCH,
+                load: bool = True) -> tuple[RunData | None, RunSummary]:
+    """Run the missing cases (within ``time_limit`` [s]), then load all of them (None without
+    ``load``)."""
     summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir,
                         time_limit=time_limit, batch_size=batch_size)
-    return load_runs(store, setup, cases), summary
+    return (load_runs(store, setup, cases) if load else None), summary

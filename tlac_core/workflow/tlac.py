@@ -73,7 +73,7 @@ class TlacRun:
 def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executor=None, progress=None,
              closed_loop: bool = True, cache_dir=None, time_limit: float | None = None,
              batch_size: int | None = None, thresholds: str = "held-out", threshold_cases=None,
-             ceiling: bool = False) -> TlacRun:
+             ceiling: bool = False, load_closed_loop: bool = True) -> TlacRun:
     """Make sure the baseline runs exist, prepare the supervisor, replay it, and (with
     ``closed_loop``) run the cases with TLAC in the loop. ``progress(done, total)`` counts cases
     over all phases; ``batch_size`` cases per task (smaller: finer progress on a pool).
@@ -81,7 +81,9 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     ``thresholds`` "held-out" (default) fits cut-off and thresholds on the baseline runs of
     ``threshold_cases`` (default :func:`~tlac_core.workflow.evaluation.held_out_cases`; seeds
     must be disjoint from ``cases``'); "in-sample" on the evaluated cases themselves. With
-    ``ceiling`` the actuator ceiling runs too (closed loop, cached like any run)."""
+    ``ceiling`` the actuator ceiling runs too (closed loop, cached like any run). Without
+    ``load_closed_loop`` the closed-loop runs are stored but not read back (``tlac`` is None):
+    for a caller that only needs them stored."""
     from tlac_core.analysis.replay import replay
     from tlac_core.simulation.runner import DEFAULT_BATCH
     from tlac_core.workflow.evaluation import (
@@ -127,10 +129,11 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     def left():
         return None if time_limit is None else max(time_limit - (time.perf_counter() - started), 1e-3)
 
-    def run(setup, which, todo_here, case_list):
+    def run(setup, which, todo_here, case_list, load=True):
         t0 = time.perf_counter()
         runs, summary = ensure_runs(store, setup, case_list, executor=executor, cache_dir=cache_dir,
-                                    progress=phase(len(case_list), todo_here), time_limit=left(), batch_size=batch)
+                                    progress=phase(len(case_list), todo_here), time_limit=left(), batch_size=batch,
+                                    load=load)
         if todo_here:
             wall[which] = time.perf_counter() - t0
         return runs, summary
@@ -155,7 +158,7 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     if closed_loop:
         todo_tlac = len(missing_cases(store, prepared.setup, cases))
         total[0] -= n - todo_tlac
-        tlac, tlac_summary = run(prepared.setup, "tlac", todo_tlac, cases)
+        tlac, tlac_summary = run(prepared.setup, "tlac", todo_tlac, cases, load_closed_loop)
     elif not missing_cases(store, prepared.setup, cases):
         tlac = load_runs(store, prepared.setup, cases)
     ceil_runs = ceil_setup = None

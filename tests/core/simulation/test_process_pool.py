@@ -1,4 +1,5 @@
-"""The runner's process pool: its workers start with it, and end when their parent is killed."""
+"""The runner's process pool: its workers start with it, ready to run kernels, and end when their parent is
+killed."""
 
 import subprocess
 import sys
@@ -59,3 +60,16 @@ def test_a_worker_ends_without_the_interpreters_teardown_at_the_pools_shutdown(t
                          timeout=120, check=True)
     assert out.stdout.strip() == "shut down"
     assert not marker.exists()
+
+
+def _registries_loaded() -> bool:
+    # numba imports its array-math lowering (and, through its BLAS check, scipy.linalg) when it
+    # initialises its registries at the first load of a compiled kernel
+    return "numba.np.arraymath" in sys.modules and "scipy.linalg" in sys.modules
+
+
+def test_a_worker_has_loaded_numbas_registries_before_its_first_task():
+    from tlac_core.simulation.runner import process_pool
+
+    with process_pool(1) as ex:
+        assert ex.submit(_registries_loaded).result(timeout=120)
