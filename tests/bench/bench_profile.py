@@ -1,6 +1,6 @@
 """Where the time of a closed-loop step goes: one batch of 18 reference cases, baseline and TLAC,
 with the Python stages (the first path), the compiled stages, the compiled stages with the
-compiled plant step (tlac_core/simulation/compiled_step.py: kernels and RK4 in one call, timed as
+compiled plant step (tlac_core/simulation/compiled_step.py: kernels and the Runge-Kutta update in one call, timed as
 one category), and the whole loop compiled (the default path,
 tlac_core/simulation/compiled_loop.py: no category inside it) side by side.
 
@@ -10,7 +10,7 @@ about 1 us per call, against a step of about a millisecond) and the loop runs 12
 reference set (a step costs the same whatever the duration). Categories per step: physics kernels
 (derivatives, element positions, channels, pitch servo, limits), wind sampling, each stage,
 the recorder (``Recorder.add``; the ``np.stack`` of its inputs is counted in the remainder), and
-the rest of ``simulate`` (RK4 state arithmetic, signal-dict updates, the stack): "RK4 and
+the rest of ``simulate`` (Runge-Kutta state arithmetic, signal-dict updates, the stack): "Runge-Kutta and
 bookkeeping" (which also carries the wrappers' own clock reads, some 10-20 us per step: a sampling
 profiler, ``py-spy record`` on the same loop, puts simulate's own lines at about 6 % and the
 recorder at 4-5 % of the step, the numba kernels of derivatives and wind sampling at 40 % and
@@ -70,7 +70,7 @@ def profile(setup, cases, cache, compiled_step: bool = False, whole_loop: bool =
         setattr(model, name, _timed(acc, "physics kernels", getattr(model, name)))
     field.sample = _timed(acc, "wind sampling", field.sample)
     original_advance = CompiledPlant.advance
-    CompiledPlant.advance = _timed(acc, "compiled plant step (kernels, RK4)", original_advance)
+    CompiledPlant.advance = _timed(acc, "compiled plant step (kernels)", original_advance)
     for s in stages:
         s.step = _timed(acc, f"stage {type(s).__name__}", s.step)
     original_add = engine.Recorder.add
@@ -83,7 +83,7 @@ def profile(setup, cases, cache, compiled_step: bool = False, whole_loop: bool =
     finally:
         engine.Recorder.add = original_add
         CompiledPlant.advance = original_advance
-    rest = "compiled loop (stages, recorder, plant)" if whole_loop else "RK4 and bookkeeping"
+    rest = "compiled loop (stages, recorder, plant)" if whole_loop else "Runge-Kutta and bookkeeping"
     acc[rest] = total - sum(acc.values())
     acc["total"] = total
     acc["wall"] = wall
