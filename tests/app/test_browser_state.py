@@ -103,9 +103,11 @@ def test_a_second_tab_run_is_refused_and_the_message_clears_when_the_first_ends(
 
 @pytest.fixture(scope="module")
 def long_app(tmp_path_factory):
-    """``tlac app`` on the small set at 1200 s per case with one job worker: a job of about ten
-    seconds (the small set's 200 s cases now run in about a second, too short to watch or to
-    reload a page in)."""
+    """``tlac app`` on the small set with a third seed, at 3600 s per case (the longest a case may
+    be), with one job worker: a job of about 10 s on the slower machine, 5-6 s on the usual one.
+    The small set's 200 s cases run in well under a second, too short to watch or to reload a
+    page in; at 1200 s and two seeds the job took 4 s once the plant integrated with Heun's second
+    order, and a reloaded page found it finished."""
     import dataclasses
 
     from tests.app.conftest import SMALL_SET, SMALL_THRESHOLD_SET, start_app, stop_app, threshold_file_of
@@ -116,7 +118,8 @@ def long_app(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("tlac-long")
     cache, set_file = root / "cache", root / "long.toml"
-    sets = [dataclasses.replace(cs, name=cs.name + "-long", duration=1200.0) for cs in (SMALL_SET, SMALL_THRESHOLD_SET)]
+    sets = [dataclasses.replace(SMALL_SET, name="small-long", duration=3600.0, seeds=(1, 2, 3)),
+            dataclasses.replace(SMALL_THRESHOLD_SET, name="small-threshold-long", duration=3600.0)]
     set_file.write_text(dump_toml(sets[0]), encoding="utf-8")
     threshold_file_of(set_file).write_text(dump_toml(sets[1]), encoding="utf-8")
     for cs in sets:
