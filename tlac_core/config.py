@@ -19,6 +19,7 @@ __all__ = [
     "DETERMINISTIC_MODELS",
     "WIND_MODELS",
     "EWS_SHEARS",
+    "INTEGRATOR_ORDERS",
     "BoxConfig",
     "Case",
     "SimulationConfig",
@@ -245,6 +246,10 @@ class SiteConfig(Params):
     shear_exponent: float = param(0.2, help="normal wind profile power-law exponent (IEC NWP: 0.2)", lo=0.0, hi=0.6)
 
 
+#: the plant's Runge-Kutta schemes (SimulationConfig.integrator) and their orders
+INTEGRATOR_ORDERS = {"heun": 2, "rk3": 3, "rk4": 4}
+
+
 @dataclass(frozen=True)
 class SimulationConfig(Params):
     """Time integration and recording settings shared by all cases of a set."""
@@ -255,7 +260,7 @@ class SimulationConfig(Params):
                                          "rule: two derivative evaluations a step, the step start's measurement one "
                                          "of them, and one wind sample), Kutta's third order (rk3: three, two "
                                          "samples) or the classical fourth order (rk4: four, two samples)",
-                            choices=("heun", "rk3", "rk4"))
+                            choices=tuple(INTEGRATOR_ORDERS))
 
     def _check(self) -> None:
         ratio = self.output_dt / self.dt
@@ -265,7 +270,7 @@ class SimulationConfig(Params):
     @property
     def order(self) -> int:
         """The integrator's order (2, 3 or 4): the plant paths' switch."""
-        return {"heun": 2, "rk3": 3, "rk4": 4}[self.integrator]
+        return INTEGRATOR_ORDERS[self.integrator]
 
     @property
     def decimation(self) -> int:
