@@ -66,9 +66,12 @@ def read_limited(path: Path, limit: int) -> bytes:
     """Read a regular file without following a final symlink; refuse more than ``limit`` bytes."""
     fd = os.open(path, os.O_RDONLY | _NOFOLLOW)
     try:
+        # the whole file (and a byte more, so that one that grew shows) in one read: a single chunk
+        # is returned as it is, where several are joined, a copy (a payload is a megabyte or two)
+        want = os.fstat(fd).st_size + 1
         chunks, total = [], 0
         while True:
-            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
+            chunk = os.read(fd, min(max(want - total, 1 << 16), limit + 1 - total))
             if not chunk:
                 break
             chunks.append(chunk)

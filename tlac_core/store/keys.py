@@ -46,32 +46,64 @@ def to_jsonable(value: Any, where: str = "spec", *, by_value: bool = False) -> A
 
     With ``by_value`` an integral float (|x| < 2**53) becomes an int, so numbers that compare
     equal in Python (``1 == 1.0``, ``-0.0 == 0``) give the same JSON. Raises
-    :class:`ConfigError` for NaN/inf, non-string mapping keys and anything JSON cannot hold.
+    :class:`ConfigError` for NaN/inf, non-string mapping keys and anything JSON cannot hold,
+    naming the value's place in ``where`` (e.g. ``spec.case.seeds[2]``).
     """
+    try:
+        return _plain(value, by_value)
+    except _Unfit as exc:
+        raise ConfigError(where + "".join(reversed(exc.path)), exc.value, exc.allowed) from None
+
+
+class _Unfit(Exception):
+    """A value JSON cannot hold; ``path`` gathers its place (innermost first) on the way out, so
+    that the plain walk builds no path strings (a key of a setup walks some 450 values)."""
+
+    def __init__(self, value: Any, allowed: str, path: str = ""):
+        super().__init__(allowed)
+        self.value, self.allowed, self.path = value, allowed, [path] if path else []
+
+
+def _plain(value: Any, by_value: bool) -> Any:
+    t = type(value)
+    if t is float:
+        if not math.isfinite(value):
+            raise _Unfit(value, "a finite number (JSON has no NaN or infinity)")
+        return int(value) if by_value and value.is_integer() and abs(value) < _EXACT else value
+    if t is str or t is int or t is bool or value is None:
+        return value
+    if t is dict or (t is not list and t is not tuple and isinstance(value, Mapping)):
+        out = {}
+        for k, v in value.items():
+            if type(k) is not str and not isinstance(k, str):
+                raise _Unfit(k, "string keys only", f".{k!r}")
+            try:
+                out[k] = _plain(v, by_value)
+            except _Unfit as exc:
+                exc.path.append(f".{k}")
+                raise
+        return out
+    if t is list or t is tuple or isinstance(value, (list, tuple)):
+        out_list = []
+        for i, v in enumerate(value):
+            try:
+                out_list.append(_plain(v, by_value))
+            except _Unfit as exc:
+                exc.path.append(f"[{i}]")
+                raise
+        return out_list
+    # the rarer kinds: Params, numpy scalars, subclasses of the JSON scalars
     if isinstance(value, Params):
-        return to_jsonable(to_dict(value, edge=False), where, by_value=by_value)
+        return _plain(to_dict(value, edge=False), by_value)
     if isinstance(value, np.generic) and not isinstance(value, (np.void, np.object_)):
-        value = value.item()
-    if value is None or isinstance(value, (bool, str)):
+        return _plain(value.item(), by_value)
+    if isinstance(value, (bool, str)):
         return value
     if isinstance(value, int):
         return int(value)
     if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ConfigError(where, value, "a finite number (JSON has no NaN or infinity)")
-        if by_value and value.is_integer() and abs(value) < _EXACT:
-            return int(value)
-        return float(value)
-    if isinstance(value, Mapping):
-        out = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise ConfigError(f"{where}.{k!r}", k, "string keys only")
-            out[k] = to_jsonable(v, f"{where}.{k}", by_value=by_value)
-        return out
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v, f"{where}[{i}]", by_value=by_value) for i, v in enumerate(value)]
-    raise ConfigError(where, value, "JSON values (numbers, strings, booleans, null, lists, tables)")
+        return _plain(float(value), by_value)
+    raise _Unfit(value, "JSON values (numbers, strings, booleans, null, lists, tables)")
 
 
 def key_for(spec: Mapping[str, Any], *, format_version: int = FORMAT_VERSION) -> str:

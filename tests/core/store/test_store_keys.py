@@ -99,6 +99,18 @@ def test_bad_specs_are_rejected(bad):
         key_for(bad)
 
 
+@pytest.mark.parametrize(("bad", "place"), [
+    ({"a": [1, math.inf]}, "spec.a[1]"), ({"a": {"b": {3: 1}}}, "spec.a.b.3"),
+    ({"x": {"y": [0, (1, object())]}}, "spec.x.y[1][1]"), ({"case": {"seeds": (1, 2, np.float64("nan"))}},
+                                                          "spec.case.seeds[2]"),
+])
+def test_a_rejected_value_is_named_by_its_place(bad, place):
+    # the place is gathered on the way out of the walk, not built for every value on the way in
+    with pytest.raises(ConfigError) as err:
+        key_for(bad)
+    assert err.value.field == place
+
+
 def test_spec_must_be_a_mapping():
     with pytest.raises(ConfigError):
         key_for([1, 2])  # type: ignore[arg-type]
