@@ -54,8 +54,9 @@ def run(args) -> int:
         else:
             from tlac_core.workflow.tlac import run_tlac  # its analysis imports (pandas) only when used
 
+            # the closed-loop runs are stored for later reading, and the summary is all it prints
             run = run_tlac(store, params, cases, base, executor=ex, progress=update, thresholds=args.thresholds,
-                           load_closed_loop=False)  # stored for later reading; the summary is all it prints
+                           load_closed_loop=False, replay=False)
             summary = run.tlac_summary
             if run.baseline_summary.computed and not args.json:
                 print(f"baseline: {run.baseline_summary.computed} case(s) computed; thresholds {run.threshold_mode} "

@@ -55,10 +55,10 @@ class TlacRun:
     """Baseline and TLAC runs of one case set with one parameter set, the open-loop replay, and
     what the evaluation needs besides: the threshold set's runs and the actuator ceiling."""
 
-    baseline: RunData
+    baseline: RunData | None  #: None when neither the replay nor in-sample thresholds read it
     prepared: PreparedTlac
     tlac: RunData | None
-    replay: object  #: tlac_core.analysis.replay.ReplayResult
+    replay: object  #: tlac_core.analysis.replay.ReplayResult (None when not asked for)
     baseline_summary: object = None  #: RunSummary of the baseline phase
     tlac_summary: object = None  #: RunSummary of the closed-loop phase (None without it)
     threshold_mode: str = "held-out"  #: "held-out" or "in-sample"
@@ -73,7 +73,7 @@ class TlacRun:
 def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executor=None, progress=None,
              closed_loop: bool = True, cache_dir=None, time_limit: float | None = None,
              batch_size: int | None = None, thresholds: str = "held-out", threshold_cases=None,
-             ceiling: bool = False, load_closed_loop: bool = True) -> TlacRun:
+             ceiling: bool = False, load_closed_loop: bool = True, replay: bool = True) -> TlacRun:
     """Make sure the baseline runs exist, prepare the supervisor, replay it, and (with
     ``closed_loop``) run the cases with TLAC in the loop. ``progress(done, total)`` counts cases
     over all phases; ``batch_size`` cases per task (smaller: finer progress on a pool).
@@ -83,8 +83,10 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     must be disjoint from ``cases``'); "in-sample" on the evaluated cases themselves. With
     ``ceiling`` the actuator ceiling runs too (closed loop, cached like any run). Without
     ``load_closed_loop`` the closed-loop runs are stored but not read back (``tlac`` is None):
-    for a caller that only needs them stored."""
-    from tlac_core.analysis.replay import replay
+    for a caller that only needs them stored. Without ``replay`` the open-loop replay is left out
+    (``replay`` None), and with held-out thresholds the evaluated set's baseline runs are not read
+    (``baseline`` None)."""
+    from tlac_core.analysis.replay import replay as replay_of
     from tlac_core.simulation.runner import DEFAULT_BATCH
     from tlac_core.workflow.evaluation import (
         THRESHOLD_MODES,
@@ -141,7 +143,9 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     thr_runs = None
     if thresholds == "held-out":
         thr_runs, _ = run(thr_setup, "threshold_baseline", todo["threshold"], thr_cases)
-    baseline, base_summary = run(baseline_setup, "baseline", todo["baseline"], cases)
+    # the evaluated set's runs are read for the replay, and for in-sample thresholds
+    baseline, base_summary = run(baseline_setup, "baseline", todo["baseline"], cases,
+                                 load=replay or thr_runs is None)
     source = thr_runs if thr_runs is not None else baseline
     cutoff = None
     if not params.cutoff:  # the coherence of the source set is kept in the store beside its snapshot
@@ -152,8 +156,8 @@ def run_tlac(store, params: TlacParams, cases, baseline_setup: Setup, *, executo
     prepared = prepare_tlac(params, baseline_setup, source, cutoff=cutoff)
     # the replay is on the evaluated baseline: its own detector statistics (not the threshold set's)
     stats = prepared.thresholds.statistics if thr_runs is None else None
-    rep = replay(baseline, params, prepared.setup.thresholds, prepared.cutoff,
-                 baseline_setup.turbine.generator.rated_power, statistics=stats)
+    rep = replay_of(baseline, params, prepared.setup.thresholds, prepared.cutoff,
+                    baseline_setup.turbine.generator.rated_power, statistics=stats) if replay else None
     tlac = tlac_summary = None
     if closed_loop:
         todo_tlac = len(missing_cases(store, prepared.setup, cases))

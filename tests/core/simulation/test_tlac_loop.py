@@ -56,3 +56,21 @@ def test_default_tlac_lowers_the_etm_14_tower_extreme(tmp_path):
     assert all(set(v) == {"p0.1", "p0.01"} for v in rep["load_change_pct"].values())
     assert set(rep["energy_loss_pct"]) == {"ntm", "etm", "aep"} and rep["energy_loss_pct"]["etm"] > 0
     assert rep["replay_s"] < 0.3
+
+
+def test_a_run_without_the_replay_stores_what_a_full_run_reads(tmp_path):
+    """`tlac simulate --controller tlac` leaves out the replay and, with held-out thresholds, the
+    evaluated set's baseline runs: the same thresholds, the same closed-loop runs stored."""
+    setup = default_setup(box=BoxConfig(nx=2048))
+    cases = [Case(model=m, wind_speed=14.0, seed=s, duration=170.0, transient=40.0)
+             for m in ("NTM", "ETM") for s in (1, 2)]
+    held_out = [Case(model=c.model, wind_speed=14.0, seed=c.seed + 2, duration=170.0, transient=40.0) for c in cases]
+    params = TlacParams(t_bs=30.0, t_bl=120.0, quantile=0.6, long_buffer=False)
+    store, cache = Store(tmp_path / "s"), tmp_path / "c"
+    quick = run_tlac(store, params, cases, setup, cache_dir=cache, threshold_cases=held_out, replay=False,
+                     load_closed_loop=False)
+    assert quick.replay is None and quick.baseline is None and quick.tlac is None
+    assert quick.baseline_summary.computed == quick.tlac_summary.computed == 4
+    full = run_tlac(store, params, cases, setup, cache_dir=cache, threshold_cases=held_out)
+    assert full.tlac_summary.computed == 0 and full.prepared.setup.digest == quick.prepared.setup.digest
+    assert full.replay is not None and full.baseline.n_cases == full.tlac.n_cases == 4
