@@ -261,8 +261,29 @@ def _carray():
     return carray
 
 
+def _prefetch_intrinsic():
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _prefetch(typingctx, address):
+        """A read prefetch of the cache line at integer ``address`` (llvm.prefetch, kept in every
+        cache level); a hint: it changes no value."""
+        def codegen(context, builder, signature, args):
+            i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                                "llvm.prefetch.p0")
+            builder.call(fn, [builder.inttoptr(args[0], i8p), i32(0), i32(3), i32(1)])
+            return context.get_dummy_value()
+        return types.none(types.intp), codegen
+    return _prefetch
+
+
 _float32_at = deferred(_float32_at_intrinsic)
 _as_array = deferred(_carray)  # numba.carray: an array over a pointer, in compiled code
+_prefetch = deferred(_prefetch_intrinsic)
 
 #: The mean profile's factor s^alpha (s = 1 + z/z_hub) comes from a cubic Hermite table on
 #: PROFILE_LO <= s < PROFILE_HI, a rotor's range (the DTU 10 MW's is 0.25..1.75), for
@@ -305,15 +326,6 @@ def _case_terms(row, t):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _corners(nodes, ix, jx, iy, iz, k, a00, a01, a10, a11, b00, b01, b10, b11):
-    """Component ``k`` of the trilinear sum over the cell's eight corners (weights a.. on the
-    plane ix, b.. on jx; the digits are the y and z offsets)."""
-    return (nodes[ix, iy, iz, k] * a00 + nodes[ix, iy, iz + 1, k] * a01 + nodes[ix, iy + 1, iz, k] * a10
-            + nodes[ix, iy + 1, iz + 1, k] * a11 + nodes[jx, iy, iz, k] * b00 + nodes[jx, iy, iz + 1, k] * b01
-            + nodes[jx, iy + 1, iz, k] * b10 + nodes[jx, iy + 1, iz + 1, k] * b11)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
 def _profile_factors(table, z, inv_zh, alpha, out):
     """``out[p]`` = s^alpha (s = max(1 + z[p]/z_hub, 0)) from ``table`` (a :func:`profile_table` of
     ``alpha``) where it covers s, from ``pow`` elsewhere; 1 for alpha 0.
@@ -344,57 +356,99 @@ def _profile_factors(table, z, inv_zh, alpha, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
-                   det, profile, profile_row, out):
-    """Trilinear sampling of every point (see WindField.sample), no temporaries: per case, the
-    profile's factors (:func:`_profile_factors`) go into ``out[0]`` first, then one pass.
-    ``det`` holds each case's deterministic terms (tlac_core.wind.deterministic); the mean
-    profile's factor of case ``c`` comes from table ``profile[profile_row[c]]`` (its exponent's).
-
-    ``box_address`` (n_boxes,) holds the data addresses of the float32 unit boxes, each C-ordered
-    node-major (nx, ny, nz, 3) with ``box_shape`` (nx, ny, nz), periodic along x; ``dx`` (n,) is
-    the x spacing of each case's box [m]."""
+def _cells(c, box_address, box_shape, box_index, t, x, y, z, speed, cos_t, sin_t, dx, dy, dz, base, weight, fetch):
+    """The cells of case ``c``'s points: ``base`` (2, n_p) the flat offsets of their corner (ix, iy,
+    iz) and (jx, iy, iz) in the node-major box, ``weight`` (3, n_p) the fractions along x, y, z;
+    with ``fetch``, a prefetch of the four cache lines the corners start in."""
     nx, ny, nz = box_shape[0], box_shape[1], box_shape[2]
     y_hi = (ny - 1) * (1.0 - 1e-12)
     z_hi = (nz - 1) * (1.0 - 1e-12)
     inv_dy, inv_dz = 1.0 / dy, 1.0 / dz
-    for c in range(x.shape[0]):
-        nodes = _as_array(_float32_at(box_address[box_index[c]]), (nx, ny, nz, 3))
+    row = nz * 3
+    plane = ny * row
+    address = box_address[box_index[c]]
+    ct, st = cos_t[c], sin_t[c]
+    dxc = dx[c]
+    shift = speed[c] * t[c] / dxc
+    inv_dx = 1.0 / dxc
+    # a point's plane index modulo nx from the case's base plane: the rotor's points lie within
+    # a plane or two of it, so a compare mostly replaces an integer division (the same index)
+    k0 = math.floor(shift)
+    i0 = int(k0) % nx
+    for p in range(x.shape[1]):
+        xr, yr, zr = x[c, p], y[c, p], z[c, p]
+        # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
+        fx = shift - (xr * ct + yr * st) * inv_dx
+        fy = min(max((yr * ct - xr * st) * inv_dy + 0.5 * (ny - 1), 0.0), y_hi)
+        fz = min(max(zr * inv_dz + 0.5 * (nz - 1), 0.0), z_hi)
+        gx = math.floor(fx)
+        weight[0, p] = fx - gx
+        ix = i0 + int(gx - k0)
+        if ix < 0 or ix >= nx:  # (also a point at a non-finite position: any int gives a node)
+            ix %= nx
+        jx = ix + 1 if ix + 1 < nx else 0
+        iy = int(fy)
+        iz = int(fz)
+        weight[1, p] = fy - iy
+        weight[2, p] = fz - iz
+        off = iy * row + iz * 3
+        base[0, p] = ix * plane + off
+        base[1, p] = jx * plane + off
+        if fetch:
+            for q in range(2):
+                _prefetch(address + 4 * base[q, p])
+                _prefetch(address + 4 * (base[q, p] + row))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, cos_t, sin_t, dx, dy, dz, inv_zh,
+                   det, profile, profile_row, out):
+    """Trilinear sampling of every point (see WindField.sample): per case, the profile's factors
+    (:func:`_profile_factors`) go into ``out[0]`` first, then the corners. ``det`` holds each
+    case's deterministic terms (tlac_core.wind.deterministic); the mean profile's factor of case
+    ``c`` comes from table ``profile[profile_row[c]]`` (its exponent's).
+
+    ``box_address`` (n_boxes,) holds the data addresses of the float32 unit boxes, each C-ordered
+    node-major (nx, ny, nz, 3) with ``box_shape`` (nx, ny, nz), periodic along x; ``dx`` (n,) is
+    the x spacing of each case's box [m].
+
+    The corners' reads wait on memory: the rotor moves through new cells of each case's box (18
+    boxes of a batch: 87 us a call, against 52 us when all read one box). So the next case's
+    cells (:func:`_cells`) come first and are prefetched while this case's corners are read; the
+    arithmetic is the one of a point at a time, in the same order (the same numbers)."""
+    nx, ny, nz = box_shape[0], box_shape[1], box_shape[2]
+    n, n_p = x.shape
+    row = nz * 3
+    base = np.empty((2, 2, n_p), np.intp)  # two cases' cells: this one's, and the next one's
+    weight = np.empty((2, 3, n_p))
+    if n:
+        _cells(0, box_address, box_shape, box_index, t, x, y, z, speed, cos_t, sin_t, dx, dy, dz, base[0], weight[0],
+               False)
+    for c in range(n):
+        if c + 1 < n:
+            _cells(c + 1, box_address, box_shape, box_index, t, x, y, z, speed, cos_t, sin_t, dx, dy, dz,
+                   base[(c + 1) % 2], weight[(c + 1) % 2], True)
+        cells, w = base[c % 2], weight[c % 2]
+        nodes = _as_array(_float32_at(box_address[box_index[c]]), (nx * ny * nz * 3,))
         ct, st = cos_t[c], sin_t[c]
-        dxc = dx[c]
-        shift = speed[c] * t[c] / dxc
-        inv_dx = 1.0 / dxc
-        # a point's plane index modulo nx from the case's base plane: the rotor's points lie within
-        # a plane or two of it, so a compare mostly replaces an integer division (the same index)
-        k0 = math.floor(shift)
-        i0 = int(k0) % nx
         alpha = det[c, 0]
         table = profile[profile_row[c]]
         gust, d_v, d_h = _case_terms(det[c], t[c])
         _profile_factors(table, z[c], inv_zh, alpha, out[0, c])  # read below, then overwritten
-        for p in range(x.shape[1]):
-            xr, yr, zr = x[c, p], y[c, p], z[c, p]
-            # wind frame, then fractional grid coordinates (box x = U t - x_w; hub mid-grid)
-            fx = shift - (xr * ct + yr * st) * inv_dx
-            fy = min(max((yr * ct - xr * st) * inv_dy + 0.5 * (ny - 1), 0.0), y_hi)
-            fz = min(max(zr * inv_dz + 0.5 * (nz - 1), 0.0), z_hi)
-            gx = math.floor(fx)
-            wx = fx - gx
-            ix = i0 + int(gx - k0)
-            if ix < 0 or ix >= nx:  # (also a point at a non-finite position: any int gives a node)
-                ix %= nx
-            jx = ix + 1 if ix + 1 < nx else 0
-            iy = int(fy)
-            iz = int(fz)
-            wy = fy - iy
-            wz = fz - iz
+        for p in range(n_p):
+            wx, wy, wz = w[0, p], w[1, p], w[2, p]
             # the eight corners' weights (digits: the y and z offsets), shared by the three components
             yz00, yz01, yz10, yz11 = (1.0 - wy) * (1.0 - wz), (1.0 - wy) * wz, wy * (1.0 - wz), wy * wz
             a00, a01, a10, a11 = (1.0 - wx) * yz00, (1.0 - wx) * yz01, (1.0 - wx) * yz10, (1.0 - wx) * yz11
             b00, b01, b10, b11 = wx * yz00, wx * yz01, wx * yz10, wx * yz11
-            vel0 = _corners(nodes, ix, jx, iy, iz, 0, a00, a01, a10, a11, b00, b01, b10, b11)
-            vel1 = _corners(nodes, ix, jx, iy, iz, 1, a00, a01, a10, a11, b00, b01, b10, b11)
-            vel2 = _corners(nodes, ix, jx, iy, iz, 2, a00, a01, a10, a11, b00, b01, b10, b11)
+            i, j = cells[0, p], cells[1, p]  # component k of a corner: +k; iz + 1: +3; iy + 1: +row
+            vel0 = (nodes[i] * a00 + nodes[i + 3] * a01 + nodes[i + row] * a10 + nodes[i + row + 3] * a11
+                    + nodes[j] * b00 + nodes[j + 3] * b01 + nodes[j + row] * b10 + nodes[j + row + 3] * b11)
+            vel1 = (nodes[i + 1] * a00 + nodes[i + 4] * a01 + nodes[i + row + 1] * a10 + nodes[i + row + 4] * a11
+                    + nodes[j + 1] * b00 + nodes[j + 4] * b01 + nodes[j + row + 1] * b10 + nodes[j + row + 4] * b11)
+            vel2 = (nodes[i + 2] * a00 + nodes[i + 5] * a01 + nodes[i + row + 2] * a10 + nodes[i + row + 5] * a11
+                    + nodes[j + 2] * b00 + nodes[j + 5] * b01 + nodes[j + row + 2] * b10 + nodes[j + row + 5] * b11)
+            xr, yr, zr = x[c, p], y[c, p], z[c, p]
             prof = speed[c] * out[0, c, p]
             prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame
             out[0, c, p] = sigma[c] * (vel0 * ct - vel1 * st) + prof * ct

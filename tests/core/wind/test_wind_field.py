@@ -70,6 +70,31 @@ def test_trilinear_between_nodes_and_shapes():
     assert np.array_equal(out[0], f.sample(3.0, *pts)[0])
 
 
+def test_trilinear_anywhere_in_a_cell_agrees_with_scipys_interpolator():
+    """At random points inside the box (no wrap, no clamp), 3 cases on 2 boxes, each component is
+    scipy's trilinear RegularGridInterpolator of the case's box at its fractional grid position,
+    times sigma (plus U along the wind): every corner's weight is checked, not only the midpoint's."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    rng = np.random.default_rng(7)
+    boxes = make_field_boxes(rng, 2, BOX)
+    f = field(boxes, theta=(0.0, 0.0, 0.0), speed=np.array([10.0, 12.0, 8.0]), sigma=np.array([1.5, 2.0, 1.0]),
+              index=[0, 1, 1])
+    t = np.array([3.1, 5.7, 2.2])
+    n_p = 40
+    x = rng.uniform(-8.0, 8.0, (3, n_p))
+    y = rng.uniform(-0.49, 0.49, (3, n_p)) * (BOX.ny - 1) * BOX.dy
+    z = rng.uniform(-0.49, 0.49, (3, n_p)) * (BOX.nz - 1) * BOX.dz
+    out = f.sample(t, x, y, z)
+    grid = (np.arange(BOX.nx), np.arange(BOX.ny), np.arange(BOX.nz))
+    for c in range(3):
+        at = np.stack([f.wind_speed[c] * t[c] / BOX.dx - x[c] / BOX.dx, y[c] / BOX.dy + (BOX.ny - 1) / 2,
+                       z[c] / BOX.dz + (BOX.nz - 1) / 2], axis=1)
+        for k in range(3):
+            ref = f.sigma_u[c] * RegularGridInterpolator(grid, boxes[f.box_index[c], k].astype(float))(at)
+            np.testing.assert_allclose(out[k][c], ref + (f.wind_speed[c] if k == 0 else 0.0), rtol=0, atol=1e-9)
+
+
 def test_taylor_advection_and_periodic_wrap():
     """A point d upwind sees at t what the hub sees at t + d/U (box x = U t - x_w), and the field
     repeats after the box length nx dx / U (periodic in x), also for points behind the rotor."""
