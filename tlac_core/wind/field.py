@@ -264,7 +264,6 @@ def _carray():
 def _prefetch_intrinsic():
     from llvmlite import ir
     from numba import types
-    from numba.core import cgutils
     from numba.extending import intrinsic
 
     @intrinsic
@@ -273,8 +272,9 @@ def _prefetch_intrinsic():
         cache level); a hint: it changes no value."""
         def codegen(context, builder, signature, args):
             i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
-            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
-                                                "llvm.prefetch.p0")
+            # declared by llvmlite, which mangles the name for its LLVM's pointers (p0i8 or p0)
+            fn = builder.module.declare_intrinsic("llvm.prefetch", [i8p],
+                                                  ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]))
             builder.call(fn, [builder.inttoptr(args[0], i8p), i32(0), i32(3), i32(1)])
             return context.get_dummy_value()
         return types.none(types.intp), codegen
