@@ -406,10 +406,12 @@ class Services(HistoryMixin, ImportedMixin):
         per finished batch of cases)."""
         m = _mode(mode)
         thr_cases = self.threshold_cases if m == "held-out" else None
+        # the server has the baseline and its replay; the job reads the new runs back once, which
+        # leaves their snapshot for the server's first read of them
         with _executor(workers) as ex:
             run = run_tlac(self.store, params, self.cases, self.setup, progress=progress, executor=ex,
                            cache_dir=self.cache_dir, batch_size=self._batch_size(workers),
-                           thresholds=m, threshold_cases=thr_cases)
+                           thresholds=m, threshold_cases=thr_cases, replay=False)
         s = run.tlac_summary
         return {"setup": run.prepared.setup.digest, "cases": s.cases, "computed": s.computed,
                 "from_store": s.from_store, "wall_s": s.wall_s, "thresholds": m}
