@@ -8,10 +8,12 @@ before any data is read, so an object array or a pickle is refused without being
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import re
 import struct
+import tokenize
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -33,7 +35,8 @@ _HEADER_SLACK = 1 << 16  # .npy header bytes allowed on top of the data size
 # What malformed bytes make zipfile / numpy.lib.format raise. Anything else (ImportError,
 # MemoryError, ...) is a problem of this process, not of the entry, and is not "corruption".
 _DATA_ERRORS = (ValueError, TypeError, KeyError, IndexError, EOFError, OSError, OverflowError,
-                zipfile.BadZipFile, zlib.error, struct.error, NotImplementedError, RuntimeError)
+                zipfile.BadZipFile, zlib.error, struct.error, NotImplementedError, RuntimeError,
+                SyntaxError, tokenize.TokenError)  # the last two: numpy's parse of a damaged .npy header
 
 
 def _dtype_ok(dtype: np.dtype) -> bool:
@@ -108,13 +111,29 @@ def encode_checked(arrays: dict[str, np.ndarray], compress: bool = False) -> Enc
     return Encoded(data, hashlib.sha256(data).hexdigest(), bool(compress), describe_arrays(arrays))
 
 
-def _read_header(fp: io.BytesIO) -> tuple[tuple[int, ...], bool, np.dtype]:
+@functools.lru_cache(maxsize=64)
+def _parse_header(head: bytes) -> tuple[tuple[int, ...], bool, np.dtype]:
+    """(shape, Fortran order, dtype) of a whole .npy header (magic to padding), by numpy's
+    parser; once per distinct header: a run's 54 channels share a few, and parsing each took a
+    fifth of a set's load."""
+    fp = io.BytesIO(head)
     version = npformat.read_magic(fp)
     if version == (1, 0):
         return npformat.read_array_header_1_0(fp)
     if version == (2, 0):
         return npformat.read_array_header_2_0(fp)
     raise CorruptEntry(f"unsupported .npy version {version}")
+
+
+def _header(raw: bytes) -> tuple[tuple[int, ...], bool, np.dtype, int]:
+    """:func:`_parse_header` of an .npy member's bytes, and where its data starts."""
+    size_bytes = {1: 2, 2: 4}.get(raw[6] if len(raw) > 6 else 0)
+    if not raw.startswith(npformat.MAGIC_PREFIX) or size_bytes is None:
+        raise CorruptEntry("not an .npy member of version 1.0 or 2.0")
+    start = 8 + size_bytes + int.from_bytes(raw[8:8 + size_bytes], "little")
+    if start > len(raw):
+        raise CorruptEntry(f"truncated .npy header ({len(raw)} bytes, header of {start})")
+    return (*_parse_header(raw[:start]), start)
 
 
 def decode_npz(data: bytes, expected: Mapping[str, Mapping[str, Any]]) -> dict[str, np.ndarray]:
@@ -151,21 +170,19 @@ def decode_npz(data: bytes, expected: Mapping[str, Mapping[str, Any]]) -> dict[s
                 raise CorruptEntry(f"array {name!r}: member has {info.file_size} bytes, expected ~{nbytes}")
             try:
                 raw = zf.read(info)
-                fp = io.BytesIO(raw)
-                h_shape, _fortran, h_dtype = _read_header(fp)
-                if h_dtype != dtype or tuple(h_shape) != shape:
-                    raise CorruptEntry(
-                        f"array {name!r}: file holds {h_dtype} {tuple(h_shape)}, "
-                        f"meta.json says {dtype} {shape}"
-                    )
-                fp.seek(0)
-                arr = npformat.read_array(fp, allow_pickle=False)
+                h_shape, fortran, h_dtype, start = _header(raw)
             except CorruptEntry:
                 raise
             except _DATA_ERRORS as exc:  # zlib.error, ValueError, EOFError, BadZipFile (CRC) ...
                 raise CorruptEntry(f"array {name!r} unreadable: {type(exc).__name__}: {exc}") from None
-            if fp.read(1):
-                raise CorruptEntry(f"array {name!r}: trailing bytes after the data")
-            arr.flags.writeable = False
-            out[name] = arr
+            if h_dtype != dtype or tuple(h_shape) != shape:
+                raise CorruptEntry(f"array {name!r}: file holds {h_dtype} {tuple(h_shape)}, "
+                                   f"meta.json says {dtype} {shape}")
+            if len(raw) - start != nbytes:
+                what = "trailing bytes after the data" if len(raw) - start > nbytes else "data truncated"
+                raise CorruptEntry(f"array {name!r}: {what} ({len(raw) - start} bytes, expected {nbytes})")
+            # a view of the member's bytes (read-only), not numpy's read_array: that parsed the
+            # header a second time and copied the data (half of a set's load without its snapshot)
+            arr = np.frombuffer(raw, dtype=dtype, count=nbytes // dtype.itemsize, offset=start)
+            out[name] = arr.reshape(shape, order="F" if fortran else "C")
     return out
