@@ -14,7 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 __all__ = ["AppContext", "CONTEXTS", "context_for", "register_all", "figure_builders", "prebuild_first_view",
-           "start_warm_up", "REST_DELAY_S"]
+           "start_warm_up", "REST_DELAY_S", "AFTER_JOB_S"]
 
 log = logging.getLogger("tlac.app")
 
@@ -22,6 +22,9 @@ log = logging.getLogger("tlac.app")
 #: compete for the CPU with the first page load
 REST_DELAY_S = 4.0
 BUSY_POLL_S = 1.0  #: how often a waiting warm-up looks whether the job ended [s]
+#: the warm-up goes on this long after a job ended: the page's answer to the job's end (its
+#: outcome, the views of the new runs) comes first; resumed at once, it delayed "done" by 0.6 s [s]
+AFTER_JOB_S = 3.0
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -80,7 +83,9 @@ def _warm_up(svc, busy: Callable[[], bool]) -> None:
     try:
         for stage, figures, pause in WARM_UP_STEPS:
             while busy():  # a job's workers use every core: computing beside them made a Run 2x slower
-                time.sleep(BUSY_POLL_S)
+                while busy():
+                    time.sleep(BUSY_POLL_S)
+                time.sleep(AFTER_JOB_S)
             svc.warm_up(stage)
             if figures:
                 prebuild_first_view(svc, (stage,))

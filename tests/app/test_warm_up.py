@@ -11,6 +11,7 @@ import app.views as views
 def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
     monkeypatch.setattr(views, "BUSY_POLL_S", 0.01)
     monkeypatch.setattr(views, "REST_DELAY_S", 0.0)
+    monkeypatch.setattr(views, "AFTER_JOB_S", 0.0)
     monkeypatch.setattr(views, "prebuild_first_view", lambda svc, stages: None)
     done: list[str] = []
 
@@ -33,6 +34,32 @@ def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
     time.sleep(0.3)
     assert done == ["preview", "estimation"]  # waits again, between two steps
     second.clear()
+    thread.join(5)
+    assert done == ["preview", "estimation", "separation", "exceedance"]
+
+
+def test_the_warm_up_leaves_the_time_after_a_job_to_the_page(monkeypatch):
+    monkeypatch.setattr(views, "BUSY_POLL_S", 0.01)
+    monkeypatch.setattr(views, "REST_DELAY_S", 0.0)
+    monkeypatch.setattr(views, "AFTER_JOB_S", 0.4)
+    monkeypatch.setattr(views, "prebuild_first_view", lambda svc, stages: None)
+    done: list[str] = []
+
+    class Services:
+        def warm_up(self, stage):
+            done.append(stage)
+
+    job = threading.Event()
+    job.set()
+    thread = views.start_warm_up(Services(), busy=job.is_set)
+    time.sleep(0.1)
+    job.clear()
+    time.sleep(0.2)
+    assert done == []  # the job ended, and the page's refresh after it goes first
+    job.set()  # another job starts meanwhile: the warm-up waits for it too
+    time.sleep(0.4)
+    assert done == []
+    job.clear()
     thread.join(5)
     assert done == ["preview", "estimation", "separation", "exceedance"]
 
