@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 from tlac_core.analysis.runs import RunData
@@ -27,6 +28,14 @@ def missing_cases(store, setup: Setup, cases: Sequence[Case]) -> list[Case]:
     return [c for c, k in zip(cases, run_keys(store, setup, cases), strict=True) if not store.contains(k)]
 
 
+def _from_snapshot(store, keys: list[str], rows: list[dict]) -> RunData | None:
+    """The snapshot of ``keys`` when every entry is in ``store`` and the snapshot is valid, else None."""
+    root = getattr(store, "root", None)
+    if root is None or not keys or not all(store.contains(k) for k in keys):
+        return None
+    return load_snapshot(root, keys, rows)
+
+
 def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
     """The stored channels of ``cases`` run with ``setup``; raises ConfigError when one is missing.
 
@@ -34,12 +43,9 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
     it the next time, while all its entries are still in the store."""
     keys = run_keys(store, setup, cases)
     rows = [case_row(c) for c in cases]
-    root = getattr(store, "root", None)
-    missing = [c for c, k in zip(cases, keys, strict=True) if not store.contains(k)]
-    if root is not None and not missing:
-        snap = load_snapshot(root, keys, rows)
-        if snap is not None:
-            return snap
+    snap = _from_snapshot(store, keys, rows)
+    if snap is not None:
+        return snap
     entries, units = [], None
     for c, key in zip(cases, keys, strict=True):
         e = store.get(key)
@@ -49,6 +55,7 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
         entries.append(e.arrays)
         units = units or {k: tuple(v) for k, v in e.meta.get("units", {}).items()}
     data = RunData.from_cases(entries, rows, units or {})
+    root = getattr(store, "root", None)
     if root is not None and getattr(store, "writable", True):
         save_snapshot(root, keys, data)
     return data
@@ -58,7 +65,22 @@ def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, pr
                 cache_dir=None, time_limit: float | None = None, batch_size: int = DEFAULT_BATCH,
                 load: bool = True) -> tuple[RunData | None, RunSummary]:
     """Run the missing cases (within ``time_limit`` [s]), then load all of them (None without
-    ``load``)."""
+    ``load``).
+
+    With ``load``, a set whose entries are all in the store and whose snapshot is valid is read
+    from the snapshot, without the runner's check of each entry: the snapshot's checksum covers
+    the data it gives (the check read and hashed every payload, 0.15 s for the 60 runs of the
+    reference set's threshold set). An entry damaged meanwhile is found by the next read of
+    it, which quarantines it; the set's snapshot is then no longer used, and the next call
+    runs the case again."""
+    if load and cases:
+        started = time.perf_counter()
+        keys = run_keys(store, setup, cases)
+        snap = _from_snapshot(store, keys, [case_row(c) for c in cases])
+        if snap is not None:
+            if progress is not None:
+                progress(len(cases), len(cases))
+            return snap, RunSummary(len(cases), 0, len(cases), time.perf_counter() - started, keys)
     summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir,
                         time_limit=time_limit, batch_size=batch_size)
     return (load_runs(store, setup, cases) if load else None), summary

@@ -115,3 +115,56 @@ def test_only_the_most_recently_used_snapshots_are_kept(tmp_path, monkeypatch):
     paths = [snapshot_path(store.root, [store.key_for(SETUP.key_spec(c)) for c in sub]) for sub in subsets]
     assert [p.with_suffix(".npy").exists() for p in paths] == [False, True, True]
     assert len(list((store.root / "snapshots").glob("*.json"))) == 2
+
+
+def _no_runner(monkeypatch, calls, refill=lambda: None):
+    """ensure_runs' runner replaced by a recorder that stores the missing entries with ``refill``
+    (the entries are synthetic: nothing to simulate)."""
+    import tlac_core.workflow.runs as runs_module
+    from tlac_core.simulation.runner import RunSummary
+
+    def fake(cases, setup, store, **_kw):
+        calls.append(len(cases))
+        refill()
+        keys = _keys(store)
+        assert all(store.verify(k) for k in keys)  # what the runner asks of each stored case
+        return RunSummary(len(cases), 0, len(cases), 0.0, keys)
+
+    monkeypatch.setattr(runs_module, "run_cases", fake)
+
+
+def test_ensure_runs_reads_a_set_from_its_snapshot_without_checking_each_entry(tmp_path, monkeypatch):
+    from tlac_core.workflow.runs import ensure_runs
+
+    store = _store(tmp_path)
+    load_runs(store, SETUP, CASES)  # writes the snapshot
+    calls, seen = [], []
+    _no_runner(monkeypatch, calls)
+    store.verify = lambda key: pytest.fail("an entry was checked: the snapshot was not used")
+    data, summary = ensure_runs(store, SETUP, CASES, progress=lambda d, n: seen.append((d, n)))
+    assert calls == [] and seen == [(len(CASES), len(CASES))]
+    assert (summary.cases, summary.computed, summary.from_store, summary.keys) == (len(CASES), 0, len(CASES),
+                                                                                 _keys(store))
+    for name, v in _by_entry(store).items():
+        assert np.array_equal(data[name], v)
+
+
+@pytest.mark.parametrize("damage", ["snapshot", "entry gone"])
+def test_ensure_runs_goes_through_the_runner_when_the_snapshot_does_not_hold(tmp_path, monkeypatch, damage):
+    from tlac_core.workflow.runs import ensure_runs
+
+    store = _store(tmp_path)
+    load_runs(store, SETUP, CASES)
+    if damage == "snapshot":
+        npy = snapshot_path(store.root, _keys(store)).with_suffix(".npy")
+        raw = bytearray(npy.read_bytes())
+        raw[-3] ^= 0xFF
+        npy.write_bytes(bytes(raw))
+    else:
+        store.delete(_keys(store)[3])
+    calls = []
+    _no_runner(monkeypatch, calls, refill=lambda: _store(tmp_path))  # the runner stores it again
+    data, _ = ensure_runs(store, SETUP, CASES)
+    assert calls == [len(CASES)]
+    for name, v in _by_entry(store).items():
+        assert np.array_equal(data[name], v)
