@@ -8,17 +8,27 @@ import time
 import app.views as views
 
 
-def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
+class _Services:
+    """Records the warm-up's steps (no data behind them)."""
+
+    def __init__(self):
+        self.done: list[str] = []
+
+    def warm_up(self, stage):
+        self.done.append(stage)
+
+
+def _quick(monkeypatch, after_job_s: float) -> _Services:
     monkeypatch.setattr(views, "BUSY_POLL_S", 0.01)
     monkeypatch.setattr(views, "REST_DELAY_S", 0.0)
-    monkeypatch.setattr(views, "AFTER_JOB_S", 0.0)
+    monkeypatch.setattr(views, "AFTER_JOB_S", after_job_s)
     monkeypatch.setattr(views, "prebuild_first_view", lambda svc, stages: None)
-    done: list[str] = []
+    return _Services()
 
-    class Services:
-        def warm_up(self, stage):
-            done.append(stage)
 
+def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
+    svc = _quick(monkeypatch, 0.0)
+    done = svc.done
     job = threading.Event()
     job.set()  # a job runs from the start
     second = threading.Event()  # and another one starts after the first tab's results
@@ -27,7 +37,7 @@ def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
         return job.is_set() or (len(done) == 2 and second.is_set())
 
     second.set()
-    thread = views.start_warm_up(Services(), busy=busy)
+    thread = views.start_warm_up(svc, busy=busy)
     time.sleep(0.3)
     assert done == []  # nothing computed beside the job
     job.clear()
@@ -39,19 +49,11 @@ def test_the_warm_up_waits_while_a_job_runs_and_goes_on_after_it(monkeypatch):
 
 
 def test_the_warm_up_leaves_the_time_after_a_job_to_the_page(monkeypatch):
-    monkeypatch.setattr(views, "BUSY_POLL_S", 0.01)
-    monkeypatch.setattr(views, "REST_DELAY_S", 0.0)
-    monkeypatch.setattr(views, "AFTER_JOB_S", 0.4)
-    monkeypatch.setattr(views, "prebuild_first_view", lambda svc, stages: None)
-    done: list[str] = []
-
-    class Services:
-        def warm_up(self, stage):
-            done.append(stage)
-
+    svc = _quick(monkeypatch, 0.4)
+    done = svc.done
     job = threading.Event()
     job.set()
-    thread = views.start_warm_up(Services(), busy=job.is_set)
+    thread = views.start_warm_up(svc, busy=job.is_set)
     time.sleep(0.1)
     job.clear()
     time.sleep(0.2)

@@ -1,9 +1,10 @@
 """The payload file: named numeric arrays as an ``.npz`` (zip of ``.npy``), never pickled.
 
 Written deterministically (sorted members, fixed zip timestamps), so equal arrays give equal
-bytes and an equal sha256. Read member by member with ``numpy.lib.format`` and
-``allow_pickle=False``; the header's dtype and shape are checked against the entry's metadata
-before any data is read, so an object array or a pickle is refused without being unpickled.
+bytes and an equal sha256. Read member by member: the header is parsed by ``numpy.lib.format``
+and its dtype and shape are checked against the entry's metadata (plain numbers only) before
+the data is taken, as a read-only view of the member's bytes of exactly the size they give; an
+object array or a pickle is refused and nothing is ever unpickled.
 """
 
 from __future__ import annotations
