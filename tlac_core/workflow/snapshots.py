@@ -1,6 +1,6 @@
 """Set snapshots: the stacked channels of a set of stored runs in one file, so a set loads fast.
 
-Loading a set entry by entry reads and verifies some 90 arrays per run (about 25 ms a run, 2.5 s
+Loading a set entry by entry reads and verifies about 50 arrays a run (about 12 ms a run, 1.2 s
 for the reference set and its threshold set, the dashboard's first view). A snapshot is the
 RunData of one ordered list of store keys: one ``.npy`` of shape (n_channels, n_cases, n_t)
 and a JSON header (channel names, units, the time grid, the keys, the SHA-256 of the array).
