@@ -355,6 +355,15 @@ def _profile_factors(table, z, inv_zh, alpha, out):
             out[p] = s**alpha
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _corners(nodes, i, j, row, a00, a01, a10, a11, b00, b01, b10, b11):
+    """One component of the trilinear sum over a cell's eight corners in the flat node-major box:
+    ``i``, ``j`` the component's offsets at the corner (ix, iy, iz) and (jx, iy, iz); iz + 1 is +3,
+    iy + 1 is +``row`` (weights a.. on the plane ix, b.. on jx; the digits: the y and z offsets)."""
+    return (nodes[i] * a00 + nodes[i + 3] * a01 + nodes[i + row] * a10 + nodes[i + row + 3] * a11
+            + nodes[j] * b00 + nodes[j + 3] * b01 + nodes[j + row] * b10 + nodes[j + row + 3] * b11)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _cells(c, box_address, box_shape, box_index, t, x, y, z, speed, cos_t, sin_t, dx, dy, dz, base, weight, fetch):
     """The cells of case ``c``'s points: ``base`` (2, n_p) the flat offsets of their corner (ix, iy,
@@ -441,13 +450,10 @@ def _sample_kernel(box_address, box_shape, box_index, t, x, y, z, speed, sigma, 
             yz00, yz01, yz10, yz11 = (1.0 - wy) * (1.0 - wz), (1.0 - wy) * wz, wy * (1.0 - wz), wy * wz
             a00, a01, a10, a11 = (1.0 - wx) * yz00, (1.0 - wx) * yz01, (1.0 - wx) * yz10, (1.0 - wx) * yz11
             b00, b01, b10, b11 = wx * yz00, wx * yz01, wx * yz10, wx * yz11
-            i, j = cells[0, p], cells[1, p]  # component k of a corner: +k; iz + 1: +3; iy + 1: +row
-            vel0 = (nodes[i] * a00 + nodes[i + 3] * a01 + nodes[i + row] * a10 + nodes[i + row + 3] * a11
-                    + nodes[j] * b00 + nodes[j + 3] * b01 + nodes[j + row] * b10 + nodes[j + row + 3] * b11)
-            vel1 = (nodes[i + 1] * a00 + nodes[i + 4] * a01 + nodes[i + row + 1] * a10 + nodes[i + row + 4] * a11
-                    + nodes[j + 1] * b00 + nodes[j + 4] * b01 + nodes[j + row + 1] * b10 + nodes[j + row + 4] * b11)
-            vel2 = (nodes[i + 2] * a00 + nodes[i + 5] * a01 + nodes[i + row + 2] * a10 + nodes[i + row + 5] * a11
-                    + nodes[j + 2] * b00 + nodes[j + 5] * b01 + nodes[j + row + 2] * b10 + nodes[j + row + 5] * b11)
+            i, j = cells[0, p], cells[1, p]
+            vel0 = _corners(nodes, i, j, row, a00, a01, a10, a11, b00, b01, b10, b11)
+            vel1 = _corners(nodes, i + 1, j + 1, row, a00, a01, a10, a11, b00, b01, b10, b11)
+            vel2 = _corners(nodes, i + 2, j + 2, row, a00, a01, a10, a11, b00, b01, b10, b11)
             xr, yr, zr = x[c, p], y[c, p], z[c, p]
             prof = speed[c] * out[0, c, p]
             prof += gust + d_v * zr + d_h * (yr * ct - xr * st)  # deterministic terms, wind frame
