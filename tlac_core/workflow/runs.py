@@ -44,8 +44,11 @@ def load_runs(store, setup: Setup, cases: Sequence[Case]) -> RunData:
     keys = run_keys(store, setup, cases)
     rows = [case_row(c) for c in cases]
     snap = _from_snapshot(store, keys, rows)
-    if snap is not None:
-        return snap
+    return snap if snap is not None else _from_entries(store, setup, cases, keys, rows)
+
+
+def _from_entries(store, setup: Setup, cases: Sequence[Case], keys: list[str], rows: list[dict]) -> RunData:
+    """:func:`load_runs` entry by entry (each one verified), and the set's snapshot written."""
     entries, units = [], None
     for c, key in zip(cases, keys, strict=True):
         e = store.get(key)
@@ -73,14 +76,18 @@ def ensure_runs(store, setup: Setup, cases: Sequence[Case], *, executor=None, pr
     reference set's threshold set). An entry damaged meanwhile is found by the next read of
     it, which quarantines it; the set's snapshot is then no longer used, and the next call
     runs the case again."""
-    if load and cases:
-        started = time.perf_counter()
-        keys = run_keys(store, setup, cases)
-        snap = _from_snapshot(store, keys, [case_row(c) for c in cases])
-        if snap is not None:
-            if progress is not None:
-                progress(len(cases), len(cases))
-            return snap, RunSummary(len(cases), 0, len(cases), time.perf_counter() - started, keys)
+    if not load:
+        return None, run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir,
+                               time_limit=time_limit, batch_size=batch_size)
+    started = time.perf_counter()
+    keys = run_keys(store, setup, cases)
+    rows = [case_row(c) for c in cases]
+    snap = _from_snapshot(store, keys, rows)
+    if snap is not None:
+        if progress is not None:
+            progress(len(cases), len(cases))
+        return snap, RunSummary(len(cases), 0, len(cases), time.perf_counter() - started, keys)
     summary = run_cases(cases, setup, store, executor=executor, progress=progress, cache_dir=cache_dir,
                         time_limit=time_limit, batch_size=batch_size)
-    return (load_runs(store, setup, cases) if load else None), summary
+    # the snapshot missed above: the set is read entry by entry (and its snapshot written anew)
+    return _from_entries(store, setup, cases, keys, rows), summary
