@@ -75,7 +75,7 @@ def _plain(value: Any, by_value: bool) -> Any:
     if t is dict or (t is not list and t is not tuple and isinstance(value, Mapping)):
         out = {}
         for k, v in value.items():
-            if type(k) is not str and not isinstance(k, str):
+            if not isinstance(k, str):
                 raise _Unfit(k, "string keys only", f".{k!r}")
             try:
                 out[k] = _plain(v, by_value)
