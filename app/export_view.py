@@ -18,32 +18,55 @@ from collections.abc import Mapping
 
 import plotly.graph_objects as go
 
-__all__ = ["view_of", "view_from_relayout", "apply_view", "describe_view", "csv_note", "READ_VIEW_JS"]
+__all__ = ["view_of", "view_from_relayout", "apply_view", "describe_view", "csv_note", "READ_VIEW_JS", "ZOOM_VIEW_JS"]
 
 _AXIS = re.compile(r"[xy]axis[0-9]*")
 _RANGE_KEY = re.compile(r"([xy]axis[0-9]*)\.range(?:\[([01])\])?")
 _MAX_AXES = 16
 
+#: JS: ``viewOf(gid)``, the view of the figure plotted in the dcc.Graph of DOM id ``gid``: the axes
+#: whose autorange is off, with their ranges (plotly.js keeps the current ones in ``gd.layout``)
+_VIEW_OF_JS = """
+    const viewOf = (gid) => {
+        const outer = document.getElementById(gid);
+        const gd = outer && (outer.classList.contains("js-plotly-plot") ? outer
+                                                                          : outer.querySelector(".js-plotly-plot"));
+        const view = {};
+        if (gd && gd.layout) {
+            for (const [key, ax] of Object.entries(gd.layout)) {
+                if (/^[xy]axis[0-9]*$/.test(key) && ax && ax.autorange === false && Array.isArray(ax.range)) {
+                    view[key] = [ax.range[0], ax.range[1]];
+                }
+            }
+        }
+        return view;
+    };
+"""
+
 #: The clientside callback of the export buttons: {"figure", "fmt", "clicks", "view"} of the
 #: clicked button, the view read from the plotted figure's layout (the graph's outer div has the
-#: dcc.Graph id ``fig-<figure>``; plotly.js keeps the current ranges in ``gd.layout``).
+#: dcc.Graph id ``fig-<figure>``).
 READ_VIEW_JS = """
-function (_clicks) {
+function (_clicks) {""" + _VIEW_OF_JS + """
     const dc = window.dash_clientside, cx = dc.callback_context;
     if (!cx.triggered || !cx.triggered.length || !cx.triggered[0].value) { return dc.no_update; }
     const pid = cx.triggered[0].prop_id;
     const id = JSON.parse(pid.slice(0, pid.lastIndexOf(".")));
-    const outer = document.getElementById("fig-" + id.figure);
-    const gd = outer && (outer.classList.contains("js-plotly-plot") ? outer : outer.querySelector(".js-plotly-plot"));
-    const view = {};
-    if (gd && gd.layout) {
-        for (const [key, ax] of Object.entries(gd.layout)) {
-            if (/^[xy]axis[0-9]*$/.test(key) && ax && ax.autorange === false && Array.isArray(ax.range)) {
-                view[key] = [ax.range[0], ax.range[1]];
-            }
-        }
-    }
-    return {figure: id.figure, fmt: id.fmt, clicks: cx.triggered[0].value, view: view, t: Date.now()};
+    return {figure: id.figure, fmt: id.fmt, clicks: cx.triggered[0].value, view: viewOf("fig-" + id.figure),
+            t: Date.now()};
+}
+"""
+
+#: The clientside callback of a graph's ``relayoutData``: {"view", "t"} after a zoom, pan or
+#: autorange of an x axis (the view as the plot now shows it); no update for any other relayout
+#: (a y zoom, the first draw's autosize), so the server hears of x moves only.
+ZOOM_VIEW_JS = """
+function (relayout) {""" + _VIEW_OF_JS + """
+    const dc = window.dash_clientside, cx = dc.callback_context;
+    const moved = relayout && Object.keys(relayout).some((k) => /^xaxis[0-9]*[.](range|autorange)/.test(k));
+    if (!moved || !cx.triggered || !cx.triggered.length) { return dc.no_update; }
+    const pid = cx.triggered[0].prop_id;
+    return {view: viewOf(pid.slice(0, pid.lastIndexOf("."))), t: Date.now()};
 }
 """
 

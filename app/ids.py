@@ -9,7 +9,8 @@ from __future__ import annotations
 from enum import StrEnum
 
 __all__ = ["Ids", "PARAM", "PARAM_ERROR", "EXPORT", "PRESET", "preset", "param", "param_error", "export", "graph",
-           "caption", "card", "set_note", "case_jump", "CASE_JUMP", "FIGURES", "VIEWS", "EXPORT_FORMATS"]
+           "caption", "card", "zoom", "set_note", "case_jump", "CASE_JUMP", "FIGURES", "VIEWS", "EXPORT_FORMATS",
+           "RESAMPLED"]
 
 
 class Ids(StrEnum):
@@ -108,6 +109,9 @@ VIEWS = {
 }
 #: every figure of the page, including the replay preview above the tabs
 FIGURES = ("replay-summary",) + tuple(f for figs in VIEWS.values() for f in figs)
+#: the time series: drawn at the screen's resolution, re-drawn from every sample on zoom
+#: (app.figures.screen, app.views.zoom)
+RESAMPLED = ("estimation-timeseries", "closed-loop-timeseries", "replay-timeseries", "compare-timeseries")
 
 
 def preset(name: str) -> dict:
@@ -146,6 +150,11 @@ def graph(figure: str) -> str:
 
 def caption(figure: str) -> str:
     return f"caption-{figure}"
+
+
+def zoom(figure: str) -> str:
+    """The store of ``figure``'s x ranges after a zoom or pan (one of RESAMPLED)."""
+    return f"zoom-{figure}"
 
 
 def card(figure: str) -> str:

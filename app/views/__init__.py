@@ -124,9 +124,10 @@ def register_all(app, ctx: AppContext) -> None:
         run,
         separation,
         url_state,
+        zoom,
     )
 
     CONTEXTS[ctx.uid] = ctx
     for module in (panel, preview, run, result, estimation, separation, closed_loop, case_picker, exceedance, energy,
-                   history, compare, help, exports, imported, url_state):
+                   history, compare, help, exports, imported, url_state, zoom):
         module.register(app, ctx)

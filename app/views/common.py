@@ -20,6 +20,7 @@ from dash.exceptions import PreventUpdate
 
 from app import ids
 from app.figures.common import FigureData, empty_figure, export_name, graph_config
+from app.figures.screen import SCREEN_POINTS, on_screen
 from app.figures.theme import for_scheme
 from app.services import (
     DEFAULT_THRESHOLD_MODE,
@@ -117,6 +118,7 @@ def figure_card(name: str, title: str, note: str = "", drawn: Sequence | None = 
         html.P(note, className="figure-note") if note else None,
         dcc.Loading(dcc.Graph(id=ids.graph(name), config=config, figure=figure), type="dot", delay_show=500),
         html.P(caption, id=ids.caption(name), className="caption"),
+        dcc.Store(id=ids.zoom(name)) if name in ids.RESAMPLED else None,
     ])
 
 
@@ -164,13 +166,20 @@ def guarded(build: Callable[[], FigureData]) -> FigureData:
                             f"{err}); the server log has the traceback.")
 
 
+#: said under a figure whose lines are drawn reduced (app.figures.screen)
+SCREEN_NOTE = (f"Long lines are drawn with about {SCREEN_POINTS:,} points each (every stretch's minimum and maximum "
+               "kept); zoom in to see every sample. Exports hold all of them.")
+
+
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
     """Callback values (figure, caption, config per name) of a view."""
     out: list = []
     scheme = request_scheme()  # the browser's light or dark (the exports stay light)
     for n in names:
         fd = guarded(thunks[n])
-        out += [for_scheme(fd.figure, scheme), fd.caption, modebar_config(n, digest)]
+        figure = on_screen(fd.figure) if n in ids.RESAMPLED else fd.figure
+        caption = fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}"
+        out += [for_scheme(figure, scheme), caption, modebar_config(n, digest)]
     return out
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from dash import ALL, Input, Output, State, dcc, no_update
+from dash import ALL, Input, Output, dcc, no_update
 from dash.exceptions import PreventUpdate
 
 from app import ids
@@ -19,13 +19,11 @@ from app.export_view import READ_VIEW_JS, apply_view, csv_note, describe_view
 from app.exports import data_csv, figure_html, figure_image
 from app.figures.common import export_name
 from app.ids import Ids
-from app.views import figure_builders
-from app.views.common import guarded, make_state, memoised, modebar_config, set_name
+from app.views.built import FIGURE_VIEW, PAGE_STATE, built_figure, page_state
+from app.views.common import modebar_config, set_name
 
 __all__ = ["export_figure", "export_request", "register", "FIGURE_VIEW", "MIME"]
 
-#: figure -> the view (figure builder module) that builds it
-FIGURE_VIEW = {"replay-summary": "preview"} | {f: v for v, figs in ids.VIEWS.items() for f in figs}
 MIME = {"png": "image/png", "svg": "image/svg+xml", "html": "text/html", "csv": "text/csv"}
 
 
@@ -39,8 +37,8 @@ def export_figure(svc, trigger: Mapping | None, clicks, params_data, est_case=No
     name, fmt = trigger["figure"], trigger.get("fmt")
     if fmt not in MIME:
         raise PreventUpdate
-    state = make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
-    fd = guarded(memoised(svc, state, figure_builders()[FIGURE_VIEW[name]](svc, state))[name])
+    state = page_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
+    fd = built_figure(svc, name, state)
     label = set_name(svc, state)
     filename = export_name(name, label, fmt)
     zoom = describe_view(view)
@@ -77,11 +75,7 @@ def register(app, actx) -> None:
                             prevent_initial_call=True)
 
     @app.callback(Output(Ids.DOWNLOAD, "data"), Output(Ids.EXPORT_MESSAGE, "children"),
-                  Input(Ids.EXPORT_REQUEST, "data"),
-                  State(Ids.PARAMS, "data"), State(Ids.EST_CASE, "value"), State(Ids.CL_CASE, "value"),
-                  State(Ids.EXC_PROBS, "value"), State(Ids.HIST_A, "value"), State(Ids.HIST_B, "value"),
-                  State(Ids.CMP_A, "value"), State(Ids.CMP_B, "value"), State(Ids.CMP_CASE, "value"),
-                  State(Ids.CMP_CHANNEL, "value"), prevent_initial_call=True)
+                  Input(Ids.EXPORT_REQUEST, "data"), *PAGE_STATE, prevent_initial_call=True)
     def _export(request, params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare):
         return export_request(actx, request, params_data, est_case, cl_case, probabilities, hist_a, hist_b,
                               compare)

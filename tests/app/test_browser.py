@@ -191,6 +191,34 @@ def test_moving_q_moves_the_threshold_curve_and_the_replay(page: Page, live_app,
     assert any("q = 0.999" in (n or "") for n in names)
 
 
+def test_zooming_a_time_series_redraws_it_from_every_sample_in_view(page: Page, live_app, errors):
+    """An x zoom asks the server for the samples in view and draws them (a y zoom asks nothing);
+    a double-click's autorange brings the screen's reduction back."""
+    asked: list[str] = []
+    page.on("request", lambda r: asked.append(json.loads(r.post_data)["output"])
+            if "_dash-update-component" in r.url else None)
+    _open(page, live_app.url)
+    _wait_figure(page, "estimation-timeseries")
+    gd = f"document.querySelector('#{ids.graph('estimation-timeseries')} .js-plotly-plot')"
+    drawn = f"() => {gd}._fullData.map(t => Array.from(t.x))"
+    screen = page.evaluate(drawn)
+    patched = f"{ids.graph('estimation-timeseries')}.figure"
+    page.evaluate(f"() => Plotly.relayout({gd}, {{'yaxis.range': [0, 30]}})")
+    page.wait_for_timeout(1000)
+    assert not [a for a in asked if patched in a]
+    page.evaluate(f"() => Plotly.relayout({gd}, {{'xaxis3.range': [100, 120]}})")
+    page.wait_for_function(f"(n) => {gd}._fullData[0].x.length !== n", arg=len(screen[0]))
+    assert [a for a in asked if patched in a]
+    step = min(b - a for a, b in zip(screen[0], screen[0][1:], strict=False))  # the record's sample step
+    for x in page.evaluate(drawn):
+        inside = [t for t in x if 100 <= t <= 120]
+        assert inside == pytest.approx([100 + k * step for k in range(round(20 / step) + 1)])
+        assert 0 < len(x) - len(inside) < len(screen[0]) - len(inside)  # a coarse line outside the view
+    page.evaluate(f"() => Plotly.relayout({gd}, {{'xaxis3.autorange': true}})")
+    page.wait_for_function(f"(n) => {gd}._fullData[0].x.length === n", arg=len(screen[0]))
+    assert page.evaluate(drawn) == screen
+
+
 def test_an_invalid_p_lim_shows_the_message_and_starts_nothing(page: Page, live_app, errors):
     _open(page, live_app.url)
     jobs_before = len(_records(live_app.cache))

@@ -172,7 +172,13 @@ def test_the_compare_figures_overlay_a_b_and_the_baseline_as_the_analysis_comput
     label = base.cases["label"].iloc[case]
     for role, r in runs.items():
         j = int(np.flatnonzero(r.cases["label"].to_numpy() == label)[0])
-        assert np.asarray(lines[legend[role]].y) == pytest.approx(r[channel][j] * 1e-6)
+        full = r[channel][j] * 1e-6
+        # drawn at the screen's resolution: each point the run's sample at its time, the peaks kept
+        line = lines[legend[role]]
+        drawn = np.searchsorted(r.time, np.asarray(line.x))
+        assert r.time[drawn] == pytest.approx(np.asarray(line.x))
+        assert np.asarray(line.y) == pytest.approx(full[drawn])
+        assert (max(line.y), min(line.y)) == pytest.approx((full.max(), full.min()))
     assert label in figs["compare-timeseries"][1]
     assert not np.allclose(lines[legend["A"]].y, lines[legend["baseline"]].y)  # A derates this case
 
