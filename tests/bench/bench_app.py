@@ -20,8 +20,10 @@ Figures and targets:
   is over, 8 s after the first view). Target < 300 ms.
 - ``job_s`` vs ``cli_s``: the closed-loop re-run of the set with the same new TLAC parameters
   through the dashboard's background job (Run click to "done" in the browser) and through
-  ``tlac simulate --controller tlac`` (both in one process, on fresh copies of the baseline
-  store). Target: job within 1.2x the CLI (issue 13).
+  ``tlac simulate --controller tlac`` (both on fresh copies of the baseline store, each pair with
+  its own new p_lim), three pairs in alternated order: medians, and ``job_over_cli`` the median of
+  the pairs' ratios (each pair's in ``job_over_cli_pairs``). Target: job within 1.2x the CLI
+  (issue 13).
 
 The reference baseline runs come from ``$TLAC_BENCH_CACHE`` (default: the project's store when it
 holds them, else /tmp/tlac-bench-reference, built there once with ``tlac simulate``, not timed).
@@ -58,6 +60,7 @@ FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-
 TLAC = [str(Path(sys.executable).with_name("tlac"))] if Path(sys.executable).with_name("tlac").exists() else [
     sys.executable, "-m", "tlac_core.cli"]
 STARTS = 5  # app starts: the first builds the store's derived data, the median is of the other four
+JOB_PAIRS = 3  # (dashboard job, CLI) pairs of the closed-loop re-run
 BENCH_P_LIM = 0.75  # a parameter set the store does not hold yet (fresh store copies anyway)
 P_LIM_INPUT = "[id='{\"name\":\"p_lim\",\"type\":\"param\"}']"
 Q_THUMB = "[id='{\"name\":\"quantile\",\"type\":\"param\"}'] [role=slider]"
@@ -186,6 +189,45 @@ def _server_preview_ms(cache: Path, case_set: str) -> tuple[list[float], list[fl
     return q_moves, tbs_moves
 
 
+def _job_s(browser, ref: Path, set_name: str, tmp: Path, p_lim: float) -> tuple[float, float]:
+    """(Run click to "done" in the page, the job record's started-to-finished) of a TLAC re-run of
+    ``set_name`` at ``p_lim`` through the dashboard, on a fresh copy of the baseline store."""
+    tmp.mkdir()
+    store = _clone(ref, tmp / "store")
+    proc, url, _, _ = _start(store, set_name, tmp / "server.log")
+    try:
+        page = browser.new_page(viewport={"width": 1500, "height": 1000})
+        page.goto(url)
+        _figure_ready(page, "replay-summary")
+        page.fill(P_LIM_INPUT, str(p_lim))
+        page.press(P_LIM_INPUT, "Enter")
+        page.wait_for_function(
+            "() => document.getElementById('closed-loop-status').textContent.includes('not run')", timeout=30_000)
+        t0 = time.perf_counter()
+        page.click("#run")
+        page.wait_for_function("() => document.getElementById('job-outcome').textContent.includes('done')",
+                               timeout=3_600_000)
+        job_s = time.perf_counter() - t0
+        page.close()
+        rec = [json.loads(p.read_text()) for p in (store / "jobs" / "status").glob("*.json")]
+        done = [r for r in rec if r.get("state") == "done"]
+        return job_s, (done[0]["finished"] - done[0]["started"] if done else float("nan"))
+    finally:
+        stop_process_tree(proc)
+
+
+def _cli_s(_browser, ref: Path, set_name: str, tmp: Path, p_lim: float) -> tuple[float, float]:
+    """(wall, run_cases' own wall) of the same re-run through ``tlac simulate --controller tlac``."""
+    tmp.mkdir()
+    params = tmp / "params.toml"
+    params.write_text(f"p_lim = {p_lim}\n")
+    store = _clone(ref, tmp / "store")
+    t0 = time.perf_counter()
+    res = subprocess.run([*TLAC, "simulate", "--set", set_name, "--controller", "tlac", "--params", str(params),
+                          "--cache-dir", str(store), "--json"], check=True, capture_output=True, text=True)
+    return time.perf_counter() - t0, json.loads(res.stdout)["wall_s"]
+
+
 def main() -> dict:
     from playwright.sync_api import sync_playwright
 
@@ -264,38 +306,24 @@ def main() -> dict:
         if os.environ.get("TLAC_BENCH_JOB") == "0":
             browser.close()
             return out
-        # 2. the closed-loop re-run: background job vs CLI, same parameters, fresh stores
-        job_store = _clone(ref, tmp / "job")
-        proc, url, _, _ = _start(job_store, set_name, tmp / "server2.log")
-        try:
-            page = browser.new_page(viewport={"width": 1500, "height": 1000})
-            page.goto(url)
-            _figure_ready(page, "replay-summary")
-            page.fill(P_LIM_INPUT, str(BENCH_P_LIM))
-            page.press(P_LIM_INPUT, "Enter")
-            page.wait_for_function(
-                "() => document.getElementById('closed-loop-status').textContent.includes('not run')", timeout=30_000)
-            t0 = time.perf_counter()
-            page.click("#run")
-            page.wait_for_function("() => document.getElementById('job-outcome').textContent.includes('done')",
-                                   timeout=3_600_000)
-            out["job_s"] = time.perf_counter() - t0
-            rec = [json.loads(p.read_text()) for p in (job_store / "jobs" / "status").glob("*.json")]
-            done = [r for r in rec if r.get("state") == "done"]
-            out["job_worker_s"] = done[0]["finished"] - done[0]["started"] if done else None
-        finally:
-            stop_process_tree(proc)
-        params = tmp / "params.toml"
-        params.write_text(f"p_lim = {BENCH_P_LIM}\n")
-        cli_store = _clone(ref, tmp / "cli")
-        t0 = time.perf_counter()
-        res = subprocess.run([*TLAC, "simulate", "--set", set_name, "--controller", "tlac", "--params", str(params),
-                              "--cache-dir", str(cli_store), "--json"], check=True, capture_output=True, text=True)
-        out["cli_s"] = time.perf_counter() - t0
-        out["cli_run_s"] = json.loads(res.stdout)["wall_s"]
-        out["job_over_cli"] = out["job_s"] / out["cli_s"]
-        print(f"closed-loop re-run of {set_name}: background job {out['job_s']:.1f} s (worker "
-              f"{out['job_worker_s']:.1f} s) vs CLI {out['cli_s']:.1f} s ({out['cli_run_s']:.1f} s in run_cases): "
-              f"ratio {out['job_over_cli']:.2f}; target <= 1.2", flush=True)
+        # 2. the closed-loop re-run: background job vs CLI, same parameters, fresh stores; pairs
+        # alternated in order (one pair's ratio moves by 0.3 with this machine's noise)
+        pairs = []
+        for k in range(JOB_PAIRS):
+            p_lim = BENCH_P_LIM + 0.001 * k
+            first = ("job", "cli") if k % 2 == 0 else ("cli", "job")
+            pairs.append({side: (_job_s if side == "job" else _cli_s)(browser, ref, set_name, tmp / f"{side}{k}", p_lim)
+                          for side in first})
+        ratios = [pair["job"][0] / pair["cli"][0] for pair in pairs]
+        out["job_s"] = statistics.median(pair["job"][0] for pair in pairs)
+        out["job_worker_s"] = statistics.median(pair["job"][1] for pair in pairs)
+        out["cli_s"] = statistics.median(pair["cli"][0] for pair in pairs)
+        out["cli_run_s"] = statistics.median(pair["cli"][1] for pair in pairs)
+        out["job_over_cli"] = statistics.median(ratios)
+        out["job_over_cli_pairs"] = ratios
+        print(f"closed-loop re-run of {set_name}, {JOB_PAIRS} alternated pairs: background job {out['job_s']:.1f} s "
+              f"(worker {out['job_worker_s']:.1f} s) vs CLI {out['cli_s']:.1f} s ({out['cli_run_s']:.1f} s in "
+              f"run_cases), medians; ratio median {out['job_over_cli']:.2f} (pairs "
+              f"{', '.join(f'{r:.2f}' for r in ratios)}); target <= 1.2", flush=True)
         browser.close()
     return out
