@@ -37,7 +37,7 @@ from app.services.memo import Memo
 from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
-           "modebar_config", "memoised", "set_name", "FORMAT_TITLES", "BASELINE_ONLY"]
+           "modebar_config", "memoised", "set_name", "drawn_figure", "FORMAT_TITLES", "BASELINE_ONLY"]
 
 log = logging.getLogger("tlac.app")
 
@@ -171,13 +171,26 @@ SCREEN_NOTE = (f"Long lines are drawn with about {SCREEN_POINTS:,} points each (
                "kept); zoom in to see every sample. Exports hold all of them.")
 
 
+_DRAWN = Memo(16)  #: id(full figure) -> (the full figure, as drawn): held, the id stays its own
+
+
+def drawn_figure(name: str, figure):
+    """Figure ``name`` as the page draws it: the screen's reduction of its long lines for the
+    :data:`~app.ids.RESAMPLED` ones (app.figures.screen; computed once per built figure), else
+    ``figure`` itself."""
+    if name not in ids.RESAMPLED:
+        return figure
+    full, drawn = _DRAWN.get(id(figure), lambda: (figure, on_screen(figure)))
+    return drawn if full is figure else on_screen(figure)
+
+
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
     """Callback values (figure, caption, config per name) of a view."""
     out: list = []
     scheme = request_scheme()  # the browser's light or dark (the exports stay light)
     for n in names:
         fd = guarded(thunks[n])
-        figure = on_screen(fd.figure) if n in ids.RESAMPLED else fd.figure
+        figure = drawn_figure(n, fd.figure)
         caption = fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}"
         out += [for_scheme(figure, scheme), caption, modebar_config(n, digest)]
     return out

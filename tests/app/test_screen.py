@@ -15,7 +15,7 @@ from plotly.subplots import make_subplots
 from app import ids, layout
 from app.figures.screen import SCREEN_POINTS, minmax_indices, on_screen, trace_arrays, typed_array, zoomed_traces
 from app.views.built import built_figure, page_state
-from app.views.common import SCREEN_NOTE, memoised, render
+from app.views.common import SCREEN_NOTE, drawn_figure, memoised, render
 from app.views.estimation import figures as estimation_figures
 from app.views.zoom import zoom_patch
 
@@ -137,6 +137,8 @@ def test_the_page_draws_the_estimation_series_reduced_and_exports_them_whole(act
     drawn = render(memoised(svc, state, estimation_figures(svc, state)), ["estimation-timeseries"], "x")
     if n > SCREEN_POINTS:
         assert all(len(t.x) < n for t in drawn[0].data) and drawn[1].endswith(SCREEN_NOTE)
+        # reduced once per built figure: the page's layout and each callback draw the same object
+        assert drawn_figure("estimation-timeseries", full) is drawn[0]
     else:  # the small set's 200 s fit on the screen: drawn whole, and said nothing of
         assert drawn[0] is full and SCREEN_NOTE not in drawn[1]
 
