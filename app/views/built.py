@@ -9,25 +9,18 @@ from app import ids
 from app.figures import FigureData
 from app.ids import Ids
 from app.views import figure_builders
-from app.views.common import ViewState, guarded, make_state, memoised
+from app.views.common import ViewState, guarded, memoised
 
-__all__ = ["FIGURE_VIEW", "PAGE_STATE", "page_state", "built_figure"]
+__all__ = ["FIGURE_VIEW", "PAGE_STATE", "built_figure"]
 
 #: figure -> the view (figure builder module) that builds it
 FIGURE_VIEW = {"replay-summary": "preview"} | {f: v for v, figs in ids.VIEWS.items() for f in figs}
 
-#: the page's controls a figure is built from, in the order :func:`page_state` takes them
+#: the page's controls a figure is built from, in the order app.views.common.make_state takes them
 PAGE_STATE = (State(Ids.PARAMS, "data"), State(Ids.EST_CASE, "value"), State(Ids.CL_CASE, "value"),
               State(Ids.EXC_PROBS, "value"), State(Ids.HIST_A, "value"), State(Ids.HIST_B, "value"),
               State(Ids.CMP_A, "value"), State(Ids.CMP_B, "value"), State(Ids.CMP_CASE, "value"),
               State(Ids.CMP_CHANNEL, "value"))
-
-
-def page_state(params_data, est_case=None, cl_case=None, probabilities=None, hist_a=None, hist_b=None,
-               *compare) -> ViewState:
-    """The view state of :data:`PAGE_STATE`'s values (``compare``: the Compare tab's A, B, case,
-    channel)."""
-    return make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
 
 
 def built_figure(svc, name: str, state: ViewState) -> FigureData:

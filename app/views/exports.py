@@ -19,10 +19,10 @@ from app.export_view import READ_VIEW_JS, apply_view, csv_note, describe_view
 from app.exports import data_csv, figure_html, figure_image
 from app.figures.common import export_name
 from app.ids import Ids
-from app.views.built import FIGURE_VIEW, PAGE_STATE, built_figure, page_state
-from app.views.common import modebar_config, set_name
+from app.views.built import FIGURE_VIEW, PAGE_STATE, built_figure
+from app.views.common import make_state, modebar_config, set_name
 
-__all__ = ["export_figure", "export_request", "register", "FIGURE_VIEW", "MIME"]
+__all__ = ["export_figure", "export_request", "register", "MIME"]
 
 MIME = {"png": "image/png", "svg": "image/svg+xml", "html": "text/html", "csv": "text/csv"}
 
@@ -37,7 +37,7 @@ def export_figure(svc, trigger: Mapping | None, clicks, params_data, est_case=No
     name, fmt = trigger["figure"], trigger.get("fmt")
     if fmt not in MIME:
         raise PreventUpdate
-    state = page_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
+    state = make_state(params_data, est_case, cl_case, probabilities, hist_a, hist_b, *compare)
     fd = built_figure(svc, name, state)
     label = set_name(svc, state)
     filename = export_name(name, label, fmt)

@@ -16,7 +16,8 @@ from dash.exceptions import PreventUpdate
 from app import ids
 from app.export_view import ZOOM_VIEW_JS, view_of
 from app.figures.screen import typed_array, zoomed_traces
-from app.views.built import PAGE_STATE, built_figure, page_state
+from app.views.built import PAGE_STATE, built_figure
+from app.views.common import make_state
 
 __all__ = ["zoom_patch", "register"]
 
@@ -27,7 +28,7 @@ def zoom_patch(svc, name: str, zoom: Mapping | None, *state) -> Patch:
     that view (no update when the figure has none)."""
     if not isinstance(zoom, Mapping):
         raise PreventUpdate
-    traces = zoomed_traces(built_figure(svc, name, page_state(*state)).figure, view_of(zoom.get("view")))
+    traces = zoomed_traces(built_figure(svc, name, make_state(*state)).figure, view_of(zoom.get("view")))
     if not traces:
         raise PreventUpdate
     patch = Patch()

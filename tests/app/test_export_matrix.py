@@ -34,9 +34,9 @@ from export_checks import (
 
 from app import exports, ids
 from app.services import Services
-from app.views import figure_builders
-from app.views.common import guarded, make_state, memoised
-from app.views.exports import FIGURE_VIEW, export_figure
+from app.views.built import built_figure
+from app.views.common import make_state
+from app.views.exports import export_figure
 from app.views.panel import params_store
 from tests.app.conftest import CHROMIUM
 
@@ -83,7 +83,7 @@ def renderer():
 
 def built(m, name):
     """The FigureData the export callback exports (the same builder and state)."""
-    return guarded(memoised(m.svc, m.state, figure_builders()[FIGURE_VIEW[name]](m.svc, m.state))[name])
+    return built_figure(m.svc, name, m.state)
 
 
 def export(m, name, fmt, view=None) -> tuple[bytes | str, str, str]:

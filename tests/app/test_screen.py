@@ -14,8 +14,8 @@ from plotly.subplots import make_subplots
 
 from app import ids, layout
 from app.figures.screen import SCREEN_POINTS, minmax_indices, on_screen, trace_arrays, typed_array, zoomed_traces
-from app.views.built import built_figure, page_state
-from app.views.common import SCREEN_NOTE, drawn_figure, memoised, render
+from app.views.built import built_figure
+from app.views.common import SCREEN_NOTE, drawn_figure, make_state, memoised, render
 from app.views.estimation import figures as estimation_figures
 from app.views.zoom import zoom_patch
 
@@ -130,7 +130,7 @@ def test_no_x_zoom_draws_the_trace_as_the_screen_does():
 # ----------------------------------------------------------------------------- the views
 def test_the_page_draws_the_estimation_series_reduced_and_exports_them_whole(actx):
     svc = actx.svc
-    state = page_state(None, 0)
+    state = make_state(None, 0)
     full = built_figure(svc, "estimation-timeseries", state).figure
     n = len(full.data[0].x)
     assert n == svc.baseline().time.size
@@ -145,7 +145,7 @@ def test_the_page_draws_the_estimation_series_reduced_and_exports_them_whole(act
 
 def test_a_zoom_patches_the_reduced_traces_with_every_sample_in_view(actx):
     svc = actx.svc
-    full = built_figure(svc, "estimation-timeseries", page_state(None, 1)).figure
+    full = built_figure(svc, "estimation-timeseries", make_state(None, 1)).figure
     patch = zoom_patch(svc, "estimation-timeseries", {"view": {"xaxis3": [100, 120]}}, None, 1).to_plotly_json()
     ops = {(tuple(op["location"])): op["params"]["value"] for op in patch["operations"]}
     assert {loc for loc in ops} == {("data", i, k) for i in range(len(full.data)) for k in ("x", "y")}
