@@ -110,8 +110,9 @@ VIEWS = {
 #: every figure of the page, including the replay preview above the tabs
 FIGURES = ("replay-summary",) + tuple(f for figs in VIEWS.values() for f in figs)
 #: the time series: drawn at the screen's resolution, re-drawn from every sample on zoom
-#: (app.figures.screen, app.views.zoom)
-RESAMPLED = ("estimation-timeseries", "closed-loop-timeseries", "replay-timeseries", "compare-timeseries")
+#: (app.figures.screen, app.views.zoom); the last on the Imported tab (app.views.imported)
+RESAMPLED = ("estimation-timeseries", "closed-loop-timeseries", "replay-timeseries", "compare-timeseries",
+             "imported-timeseries")
 
 
 def preset(name: str) -> dict:

@@ -37,7 +37,8 @@ from app.services.memo import Memo
 from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
-           "modebar_config", "memoised", "set_name", "drawn_figure", "FORMAT_TITLES", "BASELINE_ONLY"]
+           "modebar_config", "memoised", "set_name", "drawn", "drawn_figure", "FORMAT_TITLES",
+           "BASELINE_ONLY"]
 
 log = logging.getLogger("tlac.app")
 
@@ -184,14 +185,19 @@ def drawn_figure(name: str, figure):
     return drawn if full is figure else on_screen(figure)
 
 
+def drawn(name: str, fd: FigureData) -> tuple:
+    """(figure, caption) of figure ``name`` as the page shows it (:func:`drawn_figure`; the caption
+    says so when its lines are reduced)."""
+    figure = drawn_figure(name, fd.figure)
+    return figure, (fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}")
+
+
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
     """Callback values (figure, caption, config per name) of a view."""
     out: list = []
     scheme = request_scheme()  # the browser's light or dark (the exports stay light)
     for n in names:
-        fd = guarded(thunks[n])
-        figure = drawn_figure(n, fd.figure)
-        caption = fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}"
+        figure, caption = drawn(n, guarded(thunks[n]))
         out += [for_scheme(figure, scheme), caption, modebar_config(n, digest)]
     return out
 

@@ -32,10 +32,10 @@ from app.figures.imported import (
 from app.ids import FIRST_TAB, Ids
 from app.services import SIMULATED, ConfigError, StoreError
 from app.services.memo import Memo
-from app.views.common import figure_card, figure_outputs, guarded
+from app.views.common import drawn, figure_card, figure_outputs, guarded
 
 __all__ = ["VIEW", "FIGURES", "NOT_APPLICABLE", "ImportedState", "set_options", "chooser", "tab_note", "layout",
-           "set_notes", "run_controls", "channel_controls", "figures", "update", "export_figure", "register",
+           "set_notes", "run_controls", "channel_controls", "figures", "built", "update", "export_figure", "register",
            "DEFAULT_CHANNELS", "MAX_CHANNELS"]
 
 VIEW = "imported"
@@ -255,22 +255,33 @@ def _config(title: str, name: str) -> dict:
     return graph_config(imported_export_name(name, title, "png").rsplit(".", 1)[0])
 
 
+def _memoised(svc, st: ImportedState, thunks: Mapping) -> dict:
+    """``thunks`` memoised per (services, figure, state, the set's runs); as they are when the set
+    cannot be read (their builds then say why). A build that raises is not kept."""
+    try:
+        keys = svc.imported_set(st.set_id).keys if st.set_id else ()
+    except (ConfigError, StoreError):
+        return dict(thunks)
+    return {n: lambda n=n, thunk=thunk: _BUILT.get((id(svc), n, st, keys), thunk) for n, thunk in thunks.items()}
+
+
+def built(svc, name: str, set_id, run, channels) -> FigureData:
+    """Figure ``name`` of this tab for the chosen set, run and channels, in full (every sample, as
+    exported)."""
+    st = _state(set_id, run, channels)
+    return guarded(_memoised(svc, st, figures(svc, st))[name])
+
+
 def update(svc, active, set_id, run, channels) -> list:
     """The Imported tab's outputs (figure, caption, config per figure) when it is the active tab."""
     if active != VIEW:
         raise PreventUpdate
     st = _state(set_id, run, channels)
-    thunks, title = figures(svc, st), _title(svc, st)
-    try:
-        keys = svc.imported_set(st.set_id).keys if st.set_id else ()
-    except (ConfigError, StoreError):
-        keys = None
+    thunks, title = _memoised(svc, st, figures(svc, st)), _title(svc, st)
     out: list = []
     for n in FIGURES:
-        def build(n=n, thunk=thunks[n]):  # a build that raises is not kept
-            return thunk() if keys is None else _BUILT.get((id(svc), n, st, keys), thunk)
-        fd = guarded(build)
-        out += [fd.figure, fd.caption, _config(title, n)]
+        figure, caption = drawn(n, guarded(thunks[n]))
+        out += [figure, caption, _config(title, n)]
     return out
 
 
@@ -281,8 +292,7 @@ def export_figure(svc, trigger: Mapping | None, clicks, set_id, run, channels, i
     name, fmt = trigger["figure"], trigger.get("fmt")
     if fmt not in ids.EXPORT_FORMATS:
         raise PreventUpdate
-    st = _state(set_id, run, channels)
-    fd, title = guarded(figures(svc, st)[name]), _title(svc, st)
+    fd, title = built(svc, name, set_id, run, channels), _title(svc, _state(set_id, run, channels))
     filename = imported_export_name(name, title, fmt)
     if fmt == "csv":
         return [dcc.send_string(data_csv(fd.data), filename, type="text/csv"), f"Saved {filename}."]

@@ -10,25 +10,41 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from dash import Input, Output, Patch
+from dash import Input, Output, Patch, State
 from dash.exceptions import PreventUpdate
 
 from app import ids
 from app.export_view import ZOOM_VIEW_JS, view_of
 from app.figures.screen import typed_array, zoomed_traces
-from app.views.built import PAGE_STATE, built_figure
+from app.ids import Ids
+from app.views import imported
+from app.views.built import FIGURE_VIEW, PAGE_STATE, built_figure
 from app.views.common import make_state
 
-__all__ = ["zoom_patch", "register"]
+__all__ = ["SOURCES", "zoom_patch", "register"]
+
+
+def _page(svc, name: str, *state):
+    return built_figure(svc, name, make_state(*state))
+
+
+def _imported(svc, name: str, set_id, run, channels):
+    return imported.built(svc, name, set_id, run, channels)
+
+
+#: figure -> (the page's controls it is built from, its full build from their values)
+SOURCES = {name: (PAGE_STATE, _page) for name in ids.RESAMPLED if name in FIGURE_VIEW} | {
+    "imported-timeseries": ((State(Ids.DATA_SET, "value"), State(Ids.IMP_RUN, "value"),
+                             State(Ids.IMP_CHANNELS, "value")), _imported)}
 
 
 def zoom_patch(svc, name: str, zoom: Mapping | None, *state) -> Patch:
     """The patch of figure ``name`` for ``zoom`` ({"view": {axis: [lo, hi]}} from the page) with
-    the page state ``state`` (the values of PAGE_STATE): its reduced traces' x and y as drawn for
-    that view (no update when the figure has none)."""
-    if not isinstance(zoom, Mapping):
+    the values ``state`` of its SOURCES controls: its reduced traces' x and y as drawn for that
+    view (no update when the figure has none)."""
+    if not isinstance(zoom, Mapping) or name not in SOURCES:
         raise PreventUpdate
-    traces = zoomed_traces(built_figure(svc, name, make_state(*state)).figure, view_of(zoom.get("view")))
+    traces = zoomed_traces(SOURCES[name][1](svc, name, *state).figure, view_of(zoom.get("view")))
     if not traces:
         raise PreventUpdate
     patch = Patch()
@@ -39,11 +55,11 @@ def zoom_patch(svc, name: str, zoom: Mapping | None, *state) -> Patch:
 
 
 def register(app, actx) -> None:
-    for name in ids.RESAMPLED:
+    for name, (states, _) in SOURCES.items():
         app.clientside_callback(ZOOM_VIEW_JS, Output(ids.zoom(name), "data"),
                                 Input(ids.graph(name), "relayoutData"), prevent_initial_call=True)
 
         @app.callback(Output(ids.graph(name), "figure", allow_duplicate=True), Input(ids.zoom(name), "data"),
-                      *PAGE_STATE, prevent_initial_call=True)
+                      *states, prevent_initial_call=True)
         def _zoom(zoom, *state, name=name):
             return zoom_patch(actx.svc, name, zoom, *state)

@@ -6,6 +6,7 @@ say they do not apply, and the exports carry the set's name. No simulated run is
 
 from __future__ import annotations
 
+import base64
 import io
 from pathlib import Path
 from types import SimpleNamespace
@@ -20,6 +21,7 @@ from openfast_io.FAST_output_reader import FASTOutputFile
 from app.services import SIMULATED, Services
 from app.views import imported
 from app.views.run import run_bar
+from app.views.zoom import zoom_patch
 from tests.app.conftest import SMALL_SET, SMALL_THRESHOLD_SET
 from tlac_core.cli import main as tlac_main
 from tlac_core.schema import dump_toml
@@ -73,12 +75,29 @@ def test_the_set_chooser_lists_each_imported_set_under_its_label(world):
 
 
 def test_time_series_holds_the_file_channel_values(world):
-    fig, caption, config = _fig(world, T2, "imported-timeseries", channels=["RootMyc1", "blade_root_moop_2"])
+    channels = ["RootMyc1", "blade_root_moop_2"]
+    fig, caption, config = _fig(world, T2, "imported-timeseries", channels=channels)
     c = world.cols
-    own, mapped = fig.data
+    own, mapped = imported.built(world.svc, "imported-timeseries", world.ids[T2], 0, channels).figure.data
     np.testing.assert_array_equal(own.x, c["Time"])
     np.testing.assert_array_equal(own.y, c["RootMyc1"])  # the file's own channel, its unit (kN m)
     np.testing.assert_allclose(mapped.y, 1e-3 * c["RootMyc2"], rtol=1e-12)  # kN m -> N m (map) -> MN m (shown)
+    # the page draws the 6,001 samples at the screen's resolution: samples at their times, peaks kept
+    for drawn, full in zip(fig.data, (own, mapped), strict=True):
+        at = np.searchsorted(full.x, drawn.x)
+        assert len(drawn.x) < len(full.x) and np.array_equal(np.asarray(full.x)[at], drawn.x)
+        np.testing.assert_array_equal(np.asarray(full.y)[at], drawn.y)
+        assert (max(drawn.y), min(drawn.y)) == (max(full.y), min(full.y))
+    assert "zoom in to see every sample" in caption
+    # zoomed to 100-110 s: every sample in view, from the file
+    patch = zoom_patch(world.svc, "imported-timeseries", {"view": {"xaxis2": [100, 110]}}, world.ids[T2], 0,
+                       channels).to_plotly_json()
+    ops = {tuple(op["location"]): op["params"]["value"] for op in patch["operations"]}
+    x = np.frombuffer(base64.b64decode(ops["data", 0, "x"]["bdata"]))
+    y = np.frombuffer(base64.b64decode(ops["data", 0, "y"]["bdata"]))
+    inside = (c["Time"] >= 100) & (c["Time"] <= 110)
+    np.testing.assert_array_equal(x[(x >= 100) & (x <= 110)], c["Time"][inside])
+    np.testing.assert_array_equal(y[(x >= 100) & (x <= 110)], c["RootMyc1"][inside])
     assert fig.layout.title.text.startswith(T2) and caption.startswith(T2)
     assert fig.layout.yaxis.title.text == "RootMyc1 [kN·m]" and fig.layout.yaxis2.title.text.endswith("[MN m]")
     assert config["toImageButtonOptions"]["filename"] == "imported-timeseries_imported_t2_openfast-outb-2_test2_outb"

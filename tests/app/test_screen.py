@@ -14,10 +14,11 @@ from plotly.subplots import make_subplots
 
 from app import ids, layout
 from app.figures.screen import SCREEN_POINTS, minmax_indices, on_screen, trace_arrays, typed_array, zoomed_traces
+from app.views import imported
 from app.views.built import built_figure
 from app.views.common import SCREEN_NOTE, drawn_figure, make_state, memoised, render
 from app.views.estimation import figures as estimation_figures
-from app.views.zoom import zoom_patch
+from app.views.zoom import SOURCES, zoom_patch
 
 T = np.round(np.arange(7001) * 0.1, 1)  # a 700 s case at 10 Hz
 
@@ -164,8 +165,9 @@ def test_a_zoom_without_a_view_or_of_a_figure_without_long_lines_changes_nothing
         zoom_patch(actx.svc, name, zoom, None, 0)
 
 
-def test_every_resampled_figure_has_its_zoom_store_in_the_layout(actx):
+def test_every_resampled_figure_has_its_zoom_store_in_the_layout_and_its_source(actx):
     text = json.dumps(layout.shell(actx).to_plotly_json(), default=lambda o: o.to_plotly_json())
-    assert set(ids.RESAMPLED) <= set(ids.FIGURES)
-    for name in ids.FIGURES:
+    figures = (*ids.FIGURES, *imported.FIGURES)
+    assert set(ids.RESAMPLED) <= set(figures) and set(SOURCES) == set(ids.RESAMPLED)
+    for name in figures:
         assert text.count(f'"{ids.zoom(name)}"') == (name in ids.RESAMPLED), name
