@@ -34,9 +34,9 @@ from app.services import SIMULATED, ConfigError, StoreError
 from app.services.memo import Memo
 from app.views.common import drawn, figure_card, figure_outputs, guarded
 
-__all__ = ["VIEW", "FIGURES", "NOT_APPLICABLE", "ImportedState", "set_options", "chooser", "tab_note", "layout",
-           "set_notes", "run_controls", "channel_controls", "figures", "built", "update", "export_figure", "register",
-           "DEFAULT_CHANNELS", "MAX_CHANNELS"]
+__all__ = ["VIEW", "FIGURES", "STATE", "NOT_APPLICABLE", "ImportedState", "set_options", "chooser", "tab_note",
+           "layout", "set_notes", "run_controls", "channel_controls", "figures", "built", "update", "export_figure",
+           "register", "DEFAULT_CHANNELS", "MAX_CHANNELS"]
 
 VIEW = "imported"
 #: the Imported tab's figures, in page order
@@ -66,6 +66,10 @@ class ImportedState:
     set_id: str | None
     run: int = 0
     channels: tuple[str, ...] = ()
+
+
+#: the controls this tab's figures are built from, in the order :func:`built` takes them
+STATE = (State(Ids.DATA_SET, "value"), State(Ids.IMP_RUN, "value"), State(Ids.IMP_CHANNELS, "value"))
 
 
 def _state(set_id, run, channels) -> ImportedState:
@@ -335,8 +339,7 @@ def register(app, actx, tabs: Sequence[str] = tuple(NOT_APPLICABLE)) -> None:
     @app.callback(Output(Ids.DOWNLOAD, "data", allow_duplicate=True),
                   Output(Ids.EXPORT_MESSAGE, "children", allow_duplicate=True),
                   Input({"type": ids.EXPORT, "figure": ALL, "fmt": ALL}, "n_clicks"),
-                  State(Ids.DATA_SET, "value"), State(Ids.IMP_RUN, "value"), State(Ids.IMP_CHANNELS, "value"),
-                  prevent_initial_call=True)
+                  *STATE, prevent_initial_call=True)
     def _export(_clicks, set_id, run, channels):
         clicked = ctx.triggered[0]["value"] if ctx.triggered else None
         return export_figure(actx.svc, ctx.triggered_id, clicked, set_id, run, channels)

@@ -10,13 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from dash import Input, Output, Patch, State
+from dash import Input, Output, Patch
 from dash.exceptions import PreventUpdate
 
 from app import ids
 from app.export_view import ZOOM_VIEW_JS, view_of
 from app.figures.screen import typed_array, zoomed_traces
-from app.ids import Ids
 from app.views import imported
 from app.views.built import FIGURE_VIEW, PAGE_STATE, built_figure
 from app.views.common import make_state
@@ -28,14 +27,9 @@ def _page(svc, name: str, *state):
     return built_figure(svc, name, make_state(*state))
 
 
-def _imported(svc, name: str, set_id, run, channels):
-    return imported.built(svc, name, set_id, run, channels)
-
-
 #: figure -> (the page's controls it is built from, its full build from their values)
 SOURCES = {name: (PAGE_STATE, _page) for name in ids.RESAMPLED if name in FIGURE_VIEW} | {
-    "imported-timeseries": ((State(Ids.DATA_SET, "value"), State(Ids.IMP_RUN, "value"),
-                             State(Ids.IMP_CHANNELS, "value")), _imported)}
+    "imported-timeseries": (imported.STATE, imported.built)}
 
 
 def zoom_patch(svc, name: str, zoom: Mapping | None, *state) -> Patch:
