@@ -6,7 +6,8 @@ Figures and targets:
   baseline runs in the store) to the first usable view in a headless browser: the control
   panel, the KPIs, the replay preview and the result strip drawn (the page answers every
   control from then on); ``first_tab_s`` until the first tab's figures are drawn too
-  (coherence, error histograms and the 42,000-point estimation time series); median, min and
+  (coherence, error histograms and the estimation time series: 42,000 samples, drawn with 10,500
+  points at the screen's resolution); median, min and
   max of four starts on a store that has the sets' snapshots and coherence (derived data that
   the first start after a store got new runs builds: that start is printed on its own, as
   ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab within 3 s. Beside them, the
