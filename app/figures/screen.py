@@ -26,8 +26,6 @@ __all__ = ["SCREEN_POINTS", "minmax_indices", "on_screen", "zoomed_traces", "tra
 SCREEN_POINTS = 2000
 #: points of the coarse line drawn around a zoomed window
 CONTEXT_POINTS = 400
-#: plotly draws a trace of no more points than this with markers when its mode is not set
-_MARKERS_UP_TO = 20
 
 
 def minmax_indices(y: np.ndarray, n_out: int = SCREEN_POINTS) -> np.ndarray:
@@ -54,8 +52,8 @@ def minmax_indices(y: np.ndarray, n_out: int = SCREEN_POINTS) -> np.ndarray:
     gaps = np.pad(nan, (0, pad)).reshape(runs, per)
     has_gap = gaps.any(axis=1)
     keep.append(1 + start[has_gap] + gaps[has_gap].argmax(axis=1))
-    # a run of only NaN points to its first sample for min and max: still a NaN, still in range
-    return np.unique(np.minimum(np.concatenate(keep), n - 1))
+    # a run of only NaN (or the padding) gives its first sample for min and max: a real one, a NaN
+    return np.unique(np.concatenate(keep))
 
 
 def _array(value) -> np.ndarray | None:
@@ -92,8 +90,7 @@ def trace_arrays(trace: Mapping) -> tuple[np.ndarray, np.ndarray] | None:
     x, y = _array(trace.get("x")), _array(trace.get("y"))
     if x is None or y is None or x.size != y.size or x.size <= SCREEN_POINTS:
         return None
-    mode = trace.get("mode")
-    if (mode is None and x.size <= _MARKERS_UP_TO) or (mode is not None and mode != "lines"):
+    if trace.get("mode") not in (None, "lines"):  # without a mode, plotly draws a long trace as lines
         return None
     if any(_has_arrays(v) for k, v in trace.items() if k not in ("x", "y")):
         return None

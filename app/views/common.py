@@ -172,7 +172,9 @@ SCREEN_NOTE = (f"Long lines are drawn with about {SCREEN_POINTS:,} points each (
                "kept); zoom in to see every sample. Exports hold all of them.")
 
 
-_DRAWN = Memo(16)  #: id(full figure) -> (the full figure, as drawn): held, the id stays its own
+#: id(full figure) -> (the full figure, as drawn): the entry holds the figure, so no other object
+#: can have its id while the entry is there
+_DRAWN = Memo(16)
 
 
 def drawn_figure(name: str, figure):
@@ -181,8 +183,7 @@ def drawn_figure(name: str, figure):
     ``figure`` itself."""
     if name not in ids.RESAMPLED:
         return figure
-    full, drawn = _DRAWN.get(id(figure), lambda: (figure, on_screen(figure)))
-    return drawn if full is figure else on_screen(figure)
+    return _DRAWN.get(id(figure), lambda: (figure, on_screen(figure)))[1]
 
 
 def drawn(name: str, fd: FigureData) -> tuple:
