@@ -3,12 +3,14 @@ stopping a server with every process it started."""
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 
 import numpy as np
 
 from tlac_core.config import BoxConfig
+from tlac_core.store import Store
 from tlac_core.turbine.model import StateLayout, TurbineModel
 from tlac_core.wind.field import WindField
 
@@ -97,3 +99,11 @@ def dtuwec_files():
         if os.environ.get("TLAC_REQUIRE_DTUWEC") == "1":
             pytest.fail(f"TLAC_REQUIRE_DTUWEC=1 but {exc}")
         pytest.skip(str(exc))
+
+
+class FullDiskStore(Store):
+    """A store whose writes fail as on a full disk (importable by name, so that a pool's worker
+    unpickles it too): its entries are checked, then the first write raises ENOSPC."""
+
+    def _commit(self, key, arrays, parts):
+        raise self._write_error(key, OSError(errno.ENOSPC, "No space left on device"))

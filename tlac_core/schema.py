@@ -57,6 +57,15 @@ class ConfigError(ValueError):
             shown = shown[:77] + "..."
         super().__init__(f"{field}: got {shown}; allowed: {allowed}")
 
+    def __reduce__(self):  # a pool's worker raises it in the parent (a subclass may take other arguments)
+        return _rebuilt_config_error, (type(self), self.field, self.value, self.allowed)
+
+
+def _rebuilt_config_error(cls: type[ConfigError], field: str, value: Any, allowed: str) -> ConfigError:
+    err = cls.__new__(cls)
+    ConfigError.__init__(err, field, value, allowed)
+    return err
+
 
 @dataclasses.dataclass(frozen=True)
 class FieldSpec:

@@ -1,6 +1,7 @@
 """Parameter declaration, validation and TOML round trips (tlac_core.schema, tlac_core.config)."""
 
 import math
+import pickle
 
 import pytest
 
@@ -80,3 +81,14 @@ def test_every_field_states_unit_and_help():
     for cls in (BoxConfig, Case, SimulationConfig, SiteConfig):
         for spec in field_specs(cls).values():
             assert spec.help and spec.unit
+
+
+def test_config_errors_cross_a_process_boundary_whole():
+    """A pool's worker raises them in the parent: pickled, the error keeps its type, message and
+    fields (a subclass with other arguments too)."""
+    from tlac_core.io.timeseries import ReadError
+
+    for err in (ConfigError("batch_size", 0, ">= 1"), ReadError("run.out", "channel count", 7, "1..5")):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err)
+        assert (back.field, back.value, back.allowed) == (err.field, err.value, err.allowed)

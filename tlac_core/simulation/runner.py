@@ -2,8 +2,9 @@
 
 Cases already in the store are not recomputed. The missing ones are cut into batches of a fixed
 size in a fixed order (so the numbers do not depend on the executor: in-process, a process pool,
-or Dask's ``Client.get_executor()``), each batch runs as one task, and the parent process writes
-each finished case into the store (idempotent: a task executed twice stores one result).
+or Dask's ``Client.get_executor()``), each batch runs as one task, and each finished case is
+written into the store (idempotent: a task executed twice stores one result): by the task itself
+on a process pool of this host, else by the parent process.
 
 :func:`run_case_sets` runs several setups' case lists as one run over (setup x case): setups of
 one :attr:`~tlac_core.simulation.setup.Setup.batch_key` (TLAC parameter sets on one baseline)
@@ -12,7 +13,8 @@ setup's key, so every entry is the one a separate run of that setup stores.
 
 The store is passed in (any object with ``key_for``, ``keys_varying``, ``contains``, ``get``,
 ``put_many``, and optionally ``encoder``, a picklable function whose results ``put_many`` takes in
-place of the arrays; see tlac_core.store), so this layer never imports it.
+place of the arrays, and ``process_safe``, true when a pickled copy of it in another process of
+this host puts into the same store; see tlac_core.store), so this layer never imports it.
 
 Progress on an executor: each task writes its batch's time-step progress into a small file of a
 private temporary directory (at most every :data:`TASK_REPORT_S`), and the parent, while it waits
@@ -146,7 +148,8 @@ def _exit_now() -> None:
     ``os._exit``. The teardown it skips (every module and object of numba, llvmlite and numpy
     freed; their exit handlers) took 0.25-0.5 s per worker, and the pool's shutdown, the end of
     every command, waits for its workers. A worker holds nothing to save at that point: its
-    results are back in the parent, and its progress files are written whole when reported."""
+    results are stored (each entry fsynced and renamed into place by its put) or back in the
+    parent, and its progress files are written whole when reported."""
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(Exception):
             stream.flush()
@@ -164,17 +167,34 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
 
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,
                 setups: list[Setup] | None = None, progress_file: str | None = None,
-                encoder: Callable[[dict], Any] | None = None) -> tuple[list, dict, float]:
+                encoder: Callable[[dict], Any] | None = None, store=None,
+                keys: list[str] | None = None) -> tuple[list | None, dict, float]:
     """Executor task: run one batch, return per-case arrays (each passed through ``encoder``, the
     store's, when given), units and the wall time; with ``progress_file`` its step progress goes
-    there (see the module docstring)."""
+    there (see the module docstring). With ``store`` (a store on this host) and the cases'
+    ``keys``, the task puts the batch itself and returns None for the arrays."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
     res = run_batch(setup, cases, cache_dir, _FileProgress(progress_file) if progress_file else None, setups=setups)
     per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
+    units = {k: list(v) for k, v in res.units.items()}
+    if store is not None:
+        store.put_many(_entries(list(zip(setups or [setup] * len(cases), cases, strict=True)), keys, per_case, units))
+        return None, units, res.wall_time
     if encoder is not None:
         per_case = [encoder(arrays) for arrays in per_case]
-    units = {k: list(v) for k, v in res.units.items()}
     return per_case, units, res.wall_time
+
+
+def _entries(pairs: list[tuple[Setup, Case]], keys: list[str], per_case: list, units: dict) -> list[tuple]:
+    """The store's ``put_many`` entries ``(key, arrays, meta, summary, spec)`` of a batch's
+    (setup, case) pairs."""
+    entries = []
+    for (setup, case), key, arrays in zip(pairs, keys, per_case, strict=True):
+        # the setup's cached descriptor, not copies: put only encodes meta and spec
+        spec = setup.key_spec(case, fresh=False)
+        meta, summary = _meta(setup, case, units, spec)
+        entries.append((key, arrays, meta, summary, spec))
+    return entries
 
 
 @dataclass
@@ -313,13 +333,18 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
                  for n_b in range(len(batches))]
         futures = None
         if executor is not None:
-            # each worker encodes its batch's results as the store's puts would, so the parent
-            # only writes bytes (encoding and hashing were 0.16 s a batch of 18 in the parent)
-            encoder = getattr(store, "encoder", None)
+            # A pool's worker on this host puts its batch into the store itself: the parent then
+            # receives no arrays (a batch of 18 was 41 MB pickled) and writes none; two batches
+            # ending together were stored one after the other. Elsewhere (Dask) each worker
+            # encodes its results as the store's puts would, so the parent only writes bytes.
+            here = store if isinstance(executor, ProcessPoolExecutor) and getattr(store, "process_safe", False) \
+                else None
+            encoder = None if here is not None else getattr(store, "encoder", None)
             futures = []
             for n_b, b in enumerate(batches):
                 lead, batch_cases, mixed = _task_args(items, b)
-                futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b], encoder))
+                futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b], encoder, here,
+                                               None if here is None else [keys[i] for i in b]))
         simulated = _run_batches(items, batches, keys, store, cache, futures, files, done_before, total,
                                  progress, remaining)
     return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
@@ -371,15 +396,9 @@ def _run_batches(items, batches, keys, store, cache, futures, files, done_before
                 for f in futures[n_b:]:
                     f.cancel()
                 raise
-        entries = []
-        for j, i in enumerate(b):
-            setup, case = items[i]
-            # the setup's cached descriptor, not copies: put only encodes meta and spec
-            spec = setup.key_spec(case, fresh=False)
-            meta, summary = _meta(setup, case, units, spec)
-            entries.append((keys[i], per_case[j], meta, summary, spec))
-            simulated += case.duration
-        store.put_many(entries)  # one manifest rewrite a batch
+        if per_case is not None:  # None: the task put its batch
+            store.put_many(_entries([items[i] for i in b], [keys[i] for i in b], per_case, units))  # one manifest rewrite
+        simulated += sum(items[i][1].duration for i in b)
         done += len(b)
         if progress is not None:
             progress(done, total)

@@ -18,6 +18,13 @@ class StoreError(OSError):
         super().__init__(message)
         self.errno = errno
 
+    def __reduce__(self):  # OSError's pickling drops errno; a pool's worker raises this in the parent
+        return _rebuild, (type(self), str(self), self.errno)
+
+
+def _rebuild(cls: type[StoreError], message: str, errno: int | None) -> StoreError:
+    return cls(message, errno=errno)
+
 
 class StoreFormatError(StoreError):
     """The directory holds a store of a format this code does not understand (or no store)."""

@@ -59,6 +59,11 @@ class Store:
     Raises :class:`StoreFormatError` for a directory holding an unknown store format.
     """
 
+    #: A pickled copy in another process of this host puts into the same directory, and puts
+    #: from several processes are safe (each entry renamed into place, the manifest rewritten
+    #: under its lock): a process pool's workers store their own batches (tlac_core.simulation.runner).
+    process_safe = True
+
     def __init__(
         self,
         root: str | os.PathLike | None = None,
@@ -323,7 +328,8 @@ class Store:
             "arrays": enc.arrays,
             **parts,
         }
-        meta_bytes = json.dumps(rec, sort_keys=True, indent=1, allow_nan=False).encode()
+        # compact: the C encoder (indent makes json use its Python one, 3 ms an entry against 1)
+        meta_bytes = json.dumps(rec, sort_keys=True, separators=(",", ":"), allow_nan=False).encode()
         tmp = self._tmp / f"put-{key[:12]}-{uuid.uuid4().hex}"
         parent = self._objects / key[:2]
         committed = False

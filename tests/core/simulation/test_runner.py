@@ -4,6 +4,8 @@ Slow tests: turbulence boxes are generated into a temporary cache (a 700 s refer
 for the ETM run takes ~5 s; the executor comparison uses a short 2,048-point box).
 """
 
+import dataclasses
+import errno
 import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
@@ -11,10 +13,13 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
+from tests.support import FullDiskStore
 from tlac_core.config import BoxConfig, Case
-from tlac_core.simulation.runner import run_cases
+from tlac_core.control.tlac import ThresholdTable, TlacParams
+from tlac_core.simulation.runner import run_case_sets, run_cases
 from tlac_core.simulation.setup import default_setup
-from tlac_core.store import Store
+from tlac_core.simulation.tlac_setup import TlacSetup
+from tlac_core.store import Store, StoreError
 
 pytestmark = pytest.mark.slow
 
@@ -65,8 +70,8 @@ def _channels(store, keys):
 
 
 def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path, monkeypatch):
-    """The same stored channels on every executor; on a pool the workers encode the payloads
-    (the store's encoder), so the parent encodes none."""
+    """The same stored channels on every executor; a pool's workers put their batches, Dask's
+    encode theirs (the store's encoder): the parent encodes none."""
     from tlac_core.store import payload
 
     encoded = []
@@ -79,7 +84,7 @@ def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path, monkeypatc
     s_local = run_cases(cases, setup, local, cache_dir=cache, batch_size=2)
     assert len(encoded) == 3
     pool_store = Store(tmp_path / "pool")
-    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
+    with _spawn_pool(2) as ex:
         s_pool = run_cases(cases, setup, pool_store, executor=ex, cache_dir=cache, batch_size=2)
     assert len(encoded) == 3
     distributed = pytest.importorskip("distributed")
@@ -93,6 +98,45 @@ def test_in_process_process_pool_and_dask_agree_bit_for_bit(tmp_path, monkeypatc
                        _channels(dask_store, s_dask.keys), strict=True):
         for name in a:
             assert np.array_equal(a[name], b[name]) and np.array_equal(a[name], c[name]), name
+
+
+def _spawn_pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+def test_a_pool_worker_puts_its_batch_itself(tmp_path, monkeypatch):
+    """On a process pool each worker puts and indexes its own batch, batches that mix a sweep's
+    parameter sets included: the parent writes nothing, and the store holds what an in-process
+    run stores, under the same keys, bit for bit."""
+    base = default_setup(box=SHORT_BOX)
+    fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)}
+    low = ThresholdTable(wind_speeds=(8.0, 16.0), mean=(0.004, 0.004), std=(0.002, 0.002),
+                         long_mean=(0.004, 0.004), long_std=(0.002, 0.002))
+    jobs = [(TlacSetup(**fields, tlac=TlacParams(t_bs=10.0, t_bl=30.0, p_lim=p), thresholds=low, cutoff=0.1),
+             _short_cases()[:2]) for p in (0.7, 0.8)]
+    cache = tmp_path / "cache"
+    local = Store(tmp_path / "local")
+    s_local = run_case_sets(jobs, local, cache_dir=cache, batch_size=2)
+    puts = []
+    real = Store.put_many
+    monkeypatch.setattr(Store, "put_many", lambda self, entries: puts.append(len(entries)) or real(self, entries))
+    pool = Store(tmp_path / "pool")
+    with _spawn_pool(2) as ex:  # two batches, each a case under both sets
+        s_pool = run_case_sets(jobs, pool, executor=ex, cache_dir=cache, batch_size=2)
+    assert puts == [] and s_pool.computed == 4
+    rows, ok = pool._manifest.load()  # indexed by the workers' puts (not by a listing's repair)
+    assert ok and sorted(rows) == sorted(s_pool.keys)
+    assert s_pool.keys == s_local.keys
+    for a, b in zip(_channels(local, s_local.keys), _channels(pool, s_pool.keys), strict=True):
+        assert a.keys() == b.keys() and all(np.array_equal(a[name], b[name]) for name in a)
+
+
+def test_a_store_error_in_a_worker_reaches_the_parent_whole(tmp_path):
+    """A worker's failed put ends the run with the store's error, its message and errno intact."""
+    store = FullDiskStore(tmp_path / "full")
+    with _spawn_pool(1) as ex, pytest.raises(StoreError, match="disk full while writing entry") as err:
+        run_cases(_short_cases()[:1], default_setup(box=SHORT_BOX), store, executor=ex, cache_dir=tmp_path / "c")
+    assert err.value.errno == errno.ENOSPC and store.keys() == []
 
 
 def test_stored_cases_are_not_recomputed_and_batching_does_not_change_numbers(tmp_path):

@@ -398,3 +398,13 @@ def test_permission_denied_reading_an_entry_is_a_miss(filled, monkeypatch):
 
     monkeypatch.setattr("tlac_core.store.reader.read_limited", denied)
     assert store.get(keys[0]) is None and store.contains(keys[0]) and store.quarantined() == []
+
+
+def test_a_store_error_crosses_a_process_boundary_with_its_errno():
+    """A pool's worker raises the store's errors in the parent: pickled, they keep type, message
+    and errno (OSError's own pickling drops an errno set after construction)."""
+    from tlac_core.store import StoreFormatError
+
+    for err in (StoreError("disk full while writing entry 0123…", errno=errno.ENOSPC), StoreFormatError("FORMAT 9")):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err) and back.errno == err.errno
