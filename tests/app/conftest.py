@@ -69,7 +69,7 @@ def threshold_file_of(set_file: Path) -> Path:
 def clone_store(src: Path, dst: Path) -> Path:
     """A copy of the store at ``src`` (its entries), sharing the turbulence-box and table caches."""
     dst.mkdir(parents=True)
-    for name in ("FORMAT", "manifest.json"):
+    for name in ("FORMAT", "manifest.json", "manifest.log"):
         if (src / name).exists():
             shutil.copy2(src / name, dst / name)
     shutil.copytree(src / "objects", dst / "objects")

@@ -5,7 +5,9 @@ the store's way) and kept there (the previous way), alternated in rounds on fres
 Figures: CPU and wall time per put, each way, and the ratio. A sweep of 16 sets stores 576 such
 runs in the parent process while the workers use both cores. Then the writer's share when the
 payload comes encoded (``Store.encoder``, which a pool's worker runs for its runs: the parent
-only writes the bytes) against a put of the arrays, and the encoding's own time.
+only writes the bytes) against a put of the arrays, and the encoding's own time. Last, a batch's
+manifest update on a store of 5,000 runs: appended to the manifest's log against the whole rewrite
+every update was before.
 """
 
 from __future__ import annotations
@@ -71,4 +73,40 @@ def main() -> dict:
           f"{out['encoded_cpu_ms']:.1f} ms CPU ({out['encoded_wall_ms']:.1f} ms wall), "
           f"{out['encoded_over_arrays_cpu']:.2f}x the put of the arrays; the encoding itself "
           f"{out['encode_cpu_ms']:.1f} ms CPU", flush=True)
+    out.update(_manifest_updates())
+    return out
+
+
+def _manifest_updates(n_rows: int = 5000, batch: int = 18, rounds: int = 10) -> dict:
+    """A batch's manifest update on a store of ``n_rows`` runs: a line appended to the log (now)
+    against the rows file rewritten whole (read and replaced, every update before), alternated."""
+    from tlac_core.store.manifest import Manifest
+
+    row = {"created_utc": "2026-12-18T00:00:00Z", "size": 1_550_000,
+           "summary": {"kind": "run", "controller": "tlac", "setup": "0" * 16, "model": "NTM", "dlc": "1.2",
+                       "wind_speed": 12.0, "seed": 3, "direction_deg": 0.0, "turbulence_class": "B",
+                       "duration": 700.0, "label": "NTM 12 m/s seed 3"}}
+    times: dict[str, list[float]] = {"appended": [], "rewritten": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "tmp").mkdir()
+        m = Manifest(root, root / "tmp")
+        with m.locked():
+            m.save({key_for({"row": i}): row for i in range(n_rows)})
+        for r in range(rounds):
+            add = {key_for({"round": r, "i": i}): row for i in range(batch)}
+            t0 = time.perf_counter()
+            m.update(add, (), exists=lambda k: True, rebuild=dict)
+            times["appended"].append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            with m.locked():
+                rows, _ = m.load()
+                rows.update(add)
+                m.save(rows)
+            times["rewritten"].append(time.perf_counter() - t0)
+    out = {f"manifest_{way}_ms": 1e3 * statistics.median(t) for way, t in times.items()}
+    out["manifest_rewritten_over_appended"] = out["manifest_rewritten_ms"] / out["manifest_appended_ms"]
+    print(f"the manifest update of a batch of {batch} runs on a store of {n_rows:,}, median of {rounds} "
+          f"alternated: appended to the log {out['manifest_appended_ms']:.1f} ms, the rows rewritten whole (before) "
+          f"{out['manifest_rewritten_ms']:.1f} ms: {out['manifest_rewritten_over_appended']:.0f}x", flush=True)
     return out

@@ -396,7 +396,7 @@ def _run_batches(items, batches, keys, store, cache, futures, files, done_before
                 for f in futures[n_b:]:
                     f.cancel()
                 raise
-        if per_case is not None:  # None: the task put its batch (one manifest rewrite, either way)
+        if per_case is not None:  # None: the task put its batch (one manifest update, either way)
             store.put_many(_entries([items[i] for i in b], [keys[i] for i in b], per_case, units))
         simulated += sum(items[i][1].duration for i in b)
         done += len(b)

@@ -16,10 +16,11 @@ Layout under the root::
     objects/<k0k1>/<key>/        one immutable entry: data.npz (never pickled) + meta.json
     tmp/                         staging on the same filesystem; old leftovers swept on open
     quarantine/<key>-<stamp>/    entries that failed verification, with reason.json
-    manifest.json, manifest.lock derived index (rebuildable from objects/) and its lock
+    manifest.json, manifest.log  derived index (rebuildable from objects/): rows, changes since
+    manifest.lock                the index's lock
 
 Writes: temp dir, fsync payload and meta.json, fsync dir, rename into objects/, fsync parent,
-update the manifest (atomic replace under flock). Two writers of one key: the rename decides,
+update the manifest (a line appended to its log under flock). Two writers of one key: the rename decides,
 the loser verifies the winner and discards its own copy. Reads verify size and sha256 (cached
 per process by file signature) and parse with ``allow_pickle=False``; anything wrong is
 quarantined and reads as a miss.

@@ -272,8 +272,8 @@ class Store:
 
     def put_many(self, entries: Sequence[tuple]) -> list[bool]:
         """:meth:`put` of each ``(key, arrays, meta, summary, spec)`` of ``entries``, with one
-        manifest update for them all (the manifest is read and rewritten whole, so a batch's puts
-        cost one rewrite instead of one each). Every entry is checked before the first is written
+        manifest update for them all (one line of the manifest's log, see
+        :mod:`tlac_core.store.manifest`). Every entry is checked before the first is written
         (ConfigError: nothing stored); they are committed in order, so a StoreError leaves the
         earlier ones stored and indexed. Returns, per entry, whether this call committed it."""
         checked = [self._check_put(*e) for e in entries]
@@ -430,9 +430,9 @@ class Store:
     def _read_rows(self, keys: set[str]) -> tuple[Rows, set[str]]:
         return read_rows(self._objects, keys)
 
-    def _manifest_update(self, add: Rows, drop: tuple | set) -> Rows | None:
+    def _manifest_update(self, add: Rows, drop: tuple | set) -> None:
         if not self._writable:
-            return None
+            return
 
         def rebuild() -> Rows:
             return self._read_rows(self._scan_keys())[0]
@@ -441,10 +441,17 @@ class Store:
             return os.path.isdir(self.path_of(key))
 
         try:
-            return self._manifest.update(add, drop, exists=exists, rebuild=rebuild)
+            self._manifest.update(add, drop, exists=exists, rebuild=rebuild)
         except OSError as exc:
             log.warning("manifest update failed (%s); the next listing repairs it", describe_oserror(exc))
-            return None
+
+    def _manifest_rewrite(self, rows: Rows) -> None:
+        if not self._writable:
+            return
+        try:
+            self._manifest.rewrite(rows)
+        except OSError as exc:
+            log.warning("could not write the rebuilt manifest: %s", describe_oserror(exc))
 
     def entries(self) -> list[dict[str, Any]]:
         """Manifest rows ``{"key", "created_utc", "size", "summary"}`` of all entries, oldest first.
@@ -459,7 +466,9 @@ class Store:
         drop = set(rows) - keys
         for key in bad:
             self.get(key)  # quarantines it
-        if add or drop or not ok:
+        if not ok:  # the manifest's files did not give its rows: rewritten whole
+            self._manifest_rewrite(add)
+        elif add or drop:
             self._manifest_update(add, drop)
         merged = {k: rows[k] for k in keys if k in rows}
         merged.update(add)
@@ -470,12 +479,7 @@ class Store:
         rows, bad = self._read_rows(self._scan_keys())
         for key in bad:
             self.get(key)
-        if self._writable:
-            try:
-                with self._manifest.locked():
-                    self._manifest.save(rows)
-            except OSError as exc:
-                log.warning("could not write the rebuilt manifest: %s", describe_oserror(exc))
+        self._manifest_rewrite(rows)
         return _sorted_rows(rows)
 
     list = entries  # alias: the brief's entries()/list()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 
 from store_helpers import assert_intact, spawn, wait_for
@@ -49,9 +48,9 @@ def test_four_processes_by_25_keys_all_present_verified_and_indexed(store, tmp_p
     keys = [key_for({"batch": i}) for i in range(100)]
     results = _run_writers(store, tmp_path, [keys[i::4] for i in range(4)])
     assert sorted(r[0] for r in results) == sorted(keys) and all(r[1] for r in results)
-    # the manifest file itself lost no row (updates are read-modify-write under flock)
-    rows = json.loads((store.root / "manifest.json").read_text())["rows"]
-    assert sorted(rows) == sorted(keys)
+    # the manifest itself lost no row (updates are appended or rewritten under flock)
+    rows, ok = store._manifest.load()
+    assert ok and sorted(rows) == sorted(keys)
     assert_intact(Store(store.root), keys)
     assert sorted(r["key"] for r in store.entries()) == sorted(keys)
     assert os.listdir(store.root / "tmp") == [] and os.listdir(store.root / "quarantine") == []

@@ -59,9 +59,9 @@ def test_kill_9_between_rename_and_manifest_loses_nothing(filled, tmp_path):
     store, keys = filled
     k = key_for({"killed": 2})
     assert _kill_writer_at(store, k, "before_manifest", tmp_path) == -signal.SIGKILL
-    assert k not in json.loads((store.root / "manifest.json").read_text())["rows"]
+    assert k not in store._manifest.load()[0]
     assert k in [r["key"] for r in store.entries()]  # found by reconciling with objects/
-    assert k in json.loads((store.root / "manifest.json").read_text())["rows"]  # and repaired
+    assert k in store._manifest.load()[0]  # and repaired
     assert store.get(k) is not None
     assert store.put(k, arrays_for(k)) is False  # no duplicate work
     assert_intact(store, keys)
@@ -240,12 +240,18 @@ def test_npz_with_object_array_is_never_unpickled(filled, tmp_path, declared):
 
 
 # ---------------------------------------------------------------- manifest
-@pytest.mark.parametrize("damage", ["delete", "garbage", "truncate", "wrong-shape", "stale-row"])
+@pytest.mark.parametrize("damage", ["delete", "garbage", "truncate", "wrong-shape", "stale-row", "log-garbage",
+                                    "log-wrong-shape"])
 def test_manifest_is_rebuilt_with_the_same_rows(filled, damage):
     store, keys = filled
     rows = store.entries()
-    m = store.root / "manifest.json"
-    if damage == "delete":
+    m, log = store.root / "manifest.json", store.root / "manifest.log"
+    assert len(log.read_bytes().splitlines()) == 2  # the first put wrote the rows file, the others the log
+    if damage == "log-garbage":
+        log.write_bytes(os.urandom(40) + b"\n" + log.read_bytes())
+    elif damage == "log-wrong-shape":
+        log.write_bytes(b'{"add": [1], "drop": []}\n' + log.read_bytes())
+    elif damage == "delete":
         m.unlink()
     elif damage == "garbage":
         m.write_bytes(os.urandom(100))
@@ -259,7 +265,8 @@ def test_manifest_is_rebuilt_with_the_same_rows(filled, damage):
         del doc["rows"][keys[0]]
         m.write_text(json.dumps(doc))
     assert store.entries() == rows
-    assert sorted(json.loads(m.read_text())["rows"]) == sorted(keys)
+    indexed, ok = store._manifest.load()
+    assert ok and sorted(indexed) == sorted(keys)
     m.unlink()
     assert store.rebuild_manifest() == rows and Store(store.root).entries() == rows
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import stat
 import threading
@@ -116,9 +115,10 @@ def test_layout_and_modes(filled):
         assert stat.S_IMODE(d.stat().st_mode) == 0o700, d
     assert sorted(os.listdir(store.path_of(keys[0]))) == ["data.npz", "meta.json"]
     assert stat.S_IMODE((store.path_of(keys[0]) / "data.npz").stat().st_mode) == 0o600
-    manifest = json.loads((root / "manifest.json").read_text())
-    assert sorted(manifest["rows"]) == sorted(keys)
-    assert manifest["rows"][keys[2]]["summary"] == {"seed": 2}
+    rows, ok = store._manifest.load()  # manifest.json and the changes since in manifest.log
+    assert ok and sorted(rows) == sorted(keys) and rows[keys[2]]["summary"] == {"seed": 2}
+    for name in ("manifest.json", "manifest.log"):
+        assert stat.S_IMODE((root / name).stat().st_mode) == 0o600, name
 
 
 def test_default_root_is_the_cache_dir(tmp_path, monkeypatch):
@@ -257,15 +257,15 @@ def _entries(first: int, n: int) -> list[tuple]:
     return out
 
 
-def test_put_many_stores_each_entry_as_put_does_with_one_manifest_rewrite(filled, tmp_path, monkeypatch):
+def test_put_many_stores_each_entry_as_put_does_with_one_manifest_update(filled, tmp_path, monkeypatch):
     store, keys = filled
     entries = _entries(3, 4) + [_entries(0, 1)[0]]  # the last is already stored
-    saves = []
-    original = type(store._manifest).save
-    monkeypatch.setattr(type(store._manifest), "save", lambda self, rows: saves.append(len(rows)) or
-                        original(self, rows))
+    updates = []
+    original = type(store._manifest).update
+    monkeypatch.setattr(type(store._manifest), "update", lambda self, add, drop, **kw: updates.append(len(add)) or
+                        original(self, add, drop, **kw))
     assert store.put_many(entries) == [True, True, True, True, False]
-    assert saves == [7]  # one rewrite, with the three old rows and the four new
+    assert updates == [4]  # one update, with the four new rows
     single = Store(tmp_path / "single")
     for k, arrays, meta, summary, spec in entries:
         single.put(k, arrays, meta=meta, summary=summary, spec=spec)
