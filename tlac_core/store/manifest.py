@@ -118,6 +118,7 @@ class Manifest:
             log.warning("manifest log %s: %d line(s) that are not a change skipped; the next listing "
                         "repairs the rows", self.log_path, skipped)
         return changes
+
     def save(self, rows: Mapping[str, Mapping[str, Any]]) -> None:
         """Replace the rows file atomically with ``rows``, then empty the log (caller holds the lock)."""
         doc = {"store_format": FORMAT_VERSION, "rows": {k: rows[k] for k in sorted(rows)}}

@@ -60,7 +60,7 @@ class Store:
     """
 
     #: A pickled copy in another process of this host puts into the same directory, and puts
-    #: from several processes are safe (each entry renamed into place, the manifest rewritten
+    #: from several processes are safe (each entry renamed into place, the manifest updated
     #: under its lock): a process pool's workers store their own batches (tlac_core.simulation.runner).
     process_safe = True
 
