@@ -9,23 +9,41 @@ from pathlib import Path
 
 from tlac_core.paths import release_written
 
-__all__ = ["write_file", "fsync_dir", "atomic_write", "remove_tree", "read_limited", "FILE_MODE"]
+__all__ = ["write_file", "append_line", "fsync_dir", "atomic_write", "remove_tree", "read_limited", "FILE_MODE"]
 
 FILE_MODE = 0o600
 DIR_MODE = 0o700
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 
 
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
 def write_file(path: Path, data: bytes) -> None:
     """Create ``path`` (must not exist), write ``data``, flush and fsync it."""
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, FILE_MODE)
     try:
-        view = memoryview(data)
-        while view:
-            n = os.write(fd, view)
-            view = view[n:]
+        _write_all(fd, data)
         os.fsync(fd)
         release_written(fd)
+    finally:
+        os.close(fd)
+
+
+def append_line(path: Path, line: bytes) -> int:
+    """Append ``line`` and a newline to ``path`` (created if missing) and fsync it; a last line
+    cut short by a kill is ended first, so ``line`` starts a line of its own. Returns the file's
+    size after it."""
+    fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT | _NOFOLLOW, FILE_MODE)
+    try:
+        end = os.fstat(fd).st_size
+        torn = end > 0 and os.pread(fd, 1, end - 1) != b"\n"
+        _write_all(fd, (b"\n" if torn else b"") + line + b"\n")
+        os.fsync(fd)
+        return os.fstat(fd).st_size
     finally:
         os.close(fd)
 

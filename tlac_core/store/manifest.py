@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from .fsutil import _NOFOLLOW, FILE_MODE, atomic_write, read_limited
+from .fsutil import FILE_MODE, append_line, atomic_write, read_limited
 from .keys import FORMAT_VERSION, is_key
 
 try:  # POSIX only; without it updates are unlocked and listing repairs any lost row
@@ -130,17 +130,7 @@ class Manifest:
     def _append(self, add: Mapping[str, Mapping[str, Any]], drop: list[str]) -> int:
         """Append one change to the log (caller holds the lock); the log's size after it."""
         line = json.dumps({"add": add, "drop": drop}, sort_keys=True, separators=(",", ":"), allow_nan=False)
-        fd = os.open(self.log_path, os.O_RDWR | os.O_APPEND | os.O_CREAT | _NOFOLLOW, FILE_MODE)
-        try:
-            end = os.fstat(fd).st_size
-            torn = end > 0 and os.pread(fd, 1, end - 1) != b"\n"  # a line cut short by a kill: ended first
-            data = memoryview((("\n" if torn else "") + line + "\n").encode())
-            while data:
-                data = data[os.write(fd, data):]
-            os.fsync(fd)
-            return os.fstat(fd).st_size
-        finally:
-            os.close(fd)
+        return append_line(self.log_path, line.encode())
 
     @contextlib.contextmanager
     def locked(self) -> Iterator[None]:
