@@ -91,8 +91,7 @@ def _manifest_updates(n_rows: int = 5000, batch: int = 18, rounds: int = 10) -> 
         root = Path(tmp)
         (root / "tmp").mkdir()
         m = Manifest(root, root / "tmp")
-        with m.locked():
-            m.save({key_for({"row": i}): row for i in range(n_rows)})
+        m.rewrite({key_for({"row": i}): row for i in range(n_rows)})
         for r in range(rounds):
             add = {key_for({"round": r, "i": i}): row for i in range(batch)}
             t0 = time.perf_counter()

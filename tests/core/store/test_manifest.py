@@ -19,8 +19,7 @@ def _row(i: int) -> dict:
 def _big(store: Store, n: int) -> dict:
     """``n`` rows written as the rows file (as a store of ``n`` entries would have them)."""
     rows = {key_for({"row": i}): _row(i) for i in range(n)}
-    with store._manifest.locked():
-        store._manifest.save(rows)
+    store._manifest.rewrite(rows)
     return rows
 
 
@@ -72,8 +71,7 @@ def test_a_reader_sees_every_row_when_a_fold_happens_between_its_two_reads(store
     def read_then_fold(path, limit):
         data = real(path, limit)
         if not reads:  # a writer folds the log right after this reader's first read
-            with store._manifest.locked():
-                store._manifest.save(full)
+            store._manifest.rewrite(full)
         reads.append(path.name)
         return data
 
