@@ -66,5 +66,7 @@ def run(args) -> int:
         print_json(d)
     else:
         print(f"{d['cases']} cases: {d['computed']} computed, {d['from_store']} from the store, "
-              f"{d['wall_s']:.1f} s wall, {d['turbine_s_per_wall_s']:.0f} turbine-s per wall-s; store: {store.root}")
+              f"{d['wall_s']:.1f} s wall, {d['turbine_s_per_wall_s']:.0f} turbine-s per wall-s"
+              + (f" ({d['resumed_s']:.0f} turbine-s resumed from the baseline runs)" if d["resumed_s"] else "")
+              + f"; store: {store.root}")
     return 0

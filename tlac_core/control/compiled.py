@@ -61,6 +61,8 @@ class CompiledBaselineController(BaselineController):
         self.kernel_args = (state, par, _kernel_constants(p, self.efficiency), np.asarray(p.min_pitch_wind, float),
                             np.asarray(p.min_pitch, float), np.empty((5, n)), np.empty((2, n), np.bool_))
         self.kernel_out = np.empty((4, n))
+        #: the arrays a step carries to the next (scratch too), the case axis last (a warm start restores them)
+        self.kernel_state = (state, *self.kernel_args[-2:], self.kernel_out)
         self._ones = np.ones(n)
         self._write(signals, pitch, torque0, omega, min_pitch)
 

@@ -72,6 +72,8 @@ class CompiledWindEstimator:
                               t.tip_radius**3])
         self.kernel_args = (self._state, self._par, *self._tabs, *self._cal, self._flags)
         self.kernel_out = np.empty((len(_OUT), n))
+        #: the arrays a step carries to the next, the case axis last (a warm start restores them)
+        self.kernel_state = (self._state, self.kernel_out)
         self.step(signals)
 
     def step(self, signals: Signals) -> None:

@@ -122,14 +122,20 @@ def _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
 
 
 @_jit
-def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, base, rec, chan, hub, twin):
+def _steps(k_start, k_stop, n_steps, dt, sig, x, torque, k1, plant, est, sup, base, rec, chan, hub, twin, tap):
     """Steps ``k_start`` to ``k_stop`` - 1 of ``n_steps`` (see the module doc and the engine's
     loop: the same calls in the same order). Returns -1 when done, the step whose states are not
     finite, or -(k + 2) when twins parted at step ``k``: its stages have run, its plant part is
-    left to the caller (with the new leaders)."""
+    left to the caller (with the new leaders). With ``tap`` (rows, out), the rows' values after
+    each step's stages go to ``out[k]`` (while k < len(out))."""
     demand = base[3]
     for k in range(k_start, k_stop):
         _control(k, sig, est, sup, base, rec)
+        if tap is not None and k < tap[1].shape[0]:
+            t_rows, t_out = tap
+            for i in range(t_rows.size):
+                for c in range(sig.shape[1]):
+                    t_out[k, i, c] = sig[t_rows[i], c]
         if twin is not None and _detach(demand, twin[2]):
             return -(k + 2)
         if not _plant(k, n_steps, dt, sig, x, torque, k1, plant, demand, chan, hub, twin):
@@ -181,6 +187,7 @@ class CompiledLoop:
         self.lead = _twins(plant.fixed, x, torque)
         self.twin = self._twin()
         self.plant_case_steps = 0  #: case-steps the plant integrated (fewer than cases x steps with twins)
+        self.tap = None  #: (rows, out): signals kept per step (tlac_core/simulation/warm_start.py)
 
     def _rows(self, names) -> np.ndarray:
         return np.array([self.rows[k] for k in names], np.int64)
@@ -195,7 +202,7 @@ class CompiledLoop:
         while k < k_stop:
             leaders = self._leaders()
             code = _steps(k, k_stop, n_steps, self.dt, self.sig, x, torque, k1, self.plant, self.est, self.sup,
-                          self.base, self.rec, self.chan, self.hub, self.twin)
+                          self.base, self.rec, self.chan, self.hub, self.twin, self.tap)
             if code > -2:  # done, or diverged at step ``code``
                 self.plant_case_steps += ((k_stop if code == -1 else code + 1) - k) * leaders
                 return code

@@ -71,6 +71,8 @@ def simulate(
     progress: Progress | None = None,
     compiled: bool = False,
     whole_loop: bool = True,
+    capture: bool = False,
+    warm=None,
 ) -> SimulationResult:
     """Run ``duration`` [s] for all cases of ``field`` from states ``x0`` (n, n_states) and
     generator torque ``torque0`` [N m, low-speed shaft] (n,). ``stages`` run in order each step;
@@ -80,7 +82,11 @@ def simulate(
     compiled call (:mod:`tlac_core.simulation.compiled_step`), bit-identical to the numpy path (the
     reference, kept for cross-checks and for instrumented profiling). With ``compiled`` and
     ``whole_loop``, stages that :meth:`CompiledLoop.supports` run with the plant in one compiled
-    loop (bit-identical to the step-by-step path)."""
+    loop (bit-identical to the step-by-step path).
+
+    Warm starts (tlac_core/simulation/warm_start.py), with the compiled loop only: ``capture``
+    keeps a baseline batch's checkpoints (in the result's ``checkpoints``); ``warm``, a
+    :class:`~tlac_core.simulation.warm_start.WarmStart`, resumes a TLAC batch from them."""
     started = time.perf_counter()
     L, dt = model.layout, sim.dt
     n = x0.shape[0]
@@ -105,9 +111,13 @@ def simulate(
     recorded = names + [k for k in stage_outputs if k not in names]
     rec = Recorder(recorded, n, n_out, sim.decimation)
 
-    if compiled and whole_loop and _compiled_loop_supports(stages):
-        pitch_ref, torque_ref, signals = _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps,
-                                                            dt, progress)
+    whole = compiled and whole_loop and _compiled_loop_supports(stages)
+    if (capture or warm is not None) and not whole:
+        raise ValueError("warm starts need the compiled loop of the estimator, [supervisor,] baseline controller")
+    checkpoints = None
+    if whole:
+        pitch_ref, torque_ref, signals, checkpoints = _run_compiled_loop(plant, model, stages, signals, rec, x,
+                                                                         torque, n_steps, dt, progress, capture, warm)
     else:
         for k in range(n_steps):
             t = k * dt
@@ -128,6 +138,8 @@ def simulate(
     signals["generator_torque_reference"] = torque_ref
     rec.add(n_steps, np.stack([signals[name] for name in recorded]))
     channels = rec.result()
+    if warm is not None:
+        warm.splice(channels, sim.decimation)
     times = np.arange(n_out) * sim.output_dt
     actual = rotor_average(field, times, model.el.tip_radius)
     channels["u_eff"] = np.asarray(actual.u_eff, dtype=np.float32)
@@ -135,7 +147,8 @@ def simulate(
     channels["delta_h"] = np.asarray(actual.delta_h, dtype=np.float32)
     units = {**CHANNELS, **{f"{b}_{i + 1}": c for b, c in BLADE_CHANNELS.items() for i in range(3)},
              **ACTUAL_WIND_CHANNELS, **stage_outputs}
-    return SimulationResult(times, channels, {k: units[k] for k in channels}, time.perf_counter() - started)
+    return SimulationResult(times, channels, {k: units[k] for k in channels}, time.perf_counter() - started,
+                            checkpoints, 0 if warm is None else warm.k * n)
 
 
 def _diverged(x: np.ndarray, L, t: float):
@@ -149,25 +162,38 @@ def _compiled_loop_supports(stages) -> bool:
     return CompiledLoop.supports(list(stages))
 
 
-def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, dt, progress):
+def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, dt, progress, capture, warm):
     """The steps of :func:`simulate` as compiled chunks; progress after the same steps as the step
     loop (the first step, then every PROGRESS_STEPS and the last). Returns the last pitch and
-    torque demands and the signals."""
+    torque demands, the signals and the captured checkpoints (None without ``capture``)."""
+    from tlac_core import _numba_cache
+    from tlac_core.simulation import warm_start
     from tlac_core.simulation.compiled_loop import CompiledLoop
 
+    k = 0
+    if warm is not None:
+        plant.k1 = warm.plant(x, torque)
+        k = warm.k
     loop = CompiledLoop(plant.plant, model.channel_names, list(stages), signals, rec, dt, plant.lag_half,
                         plant.lag_end, x, torque)
-    k = 0
+    if warm is not None:
+        warm.loop(loop, stages, rec)
+    cap = warm_start.Capture(loop, stages, rec, n_steps, _numba_cache.sources_digest()) if capture else None
     while k < n_steps:
-        stop = min(n_steps, k + (1 if k == 0 else PROGRESS_STEPS))
-        bad = loop.run(x, torque, plant.k1, k, stop, n_steps)
-        if bad >= 0:
-            _diverged(x, model.layout, bad * dt + dt)
+        stop = min(n_steps, 1 if k == 0 else k + PROGRESS_STEPS - (k - 1) % PROGRESS_STEPS)
+        cuts = [] if cap is None else [c for c in cap.steps if k < c < stop]
+        for a, b in zip([k, *cuts], [*cuts, stop], strict=True):
+            bad = loop.run(x, torque, plant.k1, a, b, n_steps)
+            if bad >= 0:
+                _diverged(x, model.layout, bad * dt + dt)
+            if b in cuts:
+                cap.take(b, x, torque, plant.k1)
         k = stop
         if progress is not None:
             progress(k, n_steps)
     signals = loop.signals()
-    return signals["pitch_reference"], signals["generator_torque_reference"], signals
+    return (signals["pitch_reference"], signals["generator_torque_reference"], signals,
+            None if cap is None else cap.per_case())
 
 
 class _NumpyPlant:

@@ -27,6 +27,9 @@ class SimulationResult:
     channels: dict[str, np.ndarray]
     units: dict[str, Channel]  #: unit and sign convention of every channel
     wall_time: float = 0.0  #: seconds the batch took
+    #: per case, the checkpoints a baseline run kept for warm starts (tlac_core/simulation/warm_start.py)
+    checkpoints: list | None = None
+    resumed_steps: int = 0  #: case-steps a warm start took from baseline runs instead of running them
 
     @property
     def n_cases(self) -> int:

@@ -1,10 +1,13 @@
 """Run cases on any ``concurrent.futures.Executor`` and keep their results in a store.
 
-Cases already in the store are not recomputed. The missing ones are cut into batches of a fixed
-size in a fixed order (so the numbers do not depend on the executor: in-process, a process pool,
-or Dask's ``Client.get_executor()``), each batch runs as one task, and each finished case is
-written into the store (idempotent: a task executed twice stores one result): by the task itself
-on a process pool of this host, else by the parent process.
+Cases already in the store are not recomputed. The missing ones are dealt into batches of at
+most a fixed size in a fixed order (so the numbers do not depend on the executor: in-process, a
+process pool, or Dask's ``Client.get_executor()``; a case's numbers do not depend on its batch
+either), each batch runs as one task, and each finished case is written into the store
+(idempotent: a task executed twice stores one result): by the task itself on a process pool of
+this host, else by the parent process. Where the store is at hand (in-process, a pool of this
+host), a baseline batch keeps its checkpoints and a TLAC batch resumes from its baseline runs'
+(tlac_core/simulation/warm_start.py).
 
 :func:`run_case_sets` runs several setups' case lists as one run over (setup x case): setups of
 one :attr:`~tlac_core.simulation.setup.Setup.batch_key` (TLAC parameter sets on one baseline)
@@ -28,6 +31,7 @@ from __future__ import annotations
 import atexit
 import concurrent.futures
 import contextlib
+import itertools
 import math
 import multiprocessing
 import os
@@ -44,11 +48,9 @@ from tlac_core import _jit
 from tlac_core.config import Case
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError, to_dict
-from tlac_core.simulation.engine import simulate
-from tlac_core.simulation.initial import initial_conditions
+from tlac_core.simulation.batch import run_batch
 from tlac_core.simulation.result import SimulationResult
 from tlac_core.simulation.setup import Setup
-from tlac_core.wind.field import WindField
 
 __all__ = ["run_batch", "run_cases", "run_case_sets", "run_keys", "process_pool", "RunSummary", "DEFAULT_BATCH"]
 
@@ -93,27 +95,6 @@ def _read_fraction(path: str) -> float:
     except (OSError, ValueError):
         return 0.0
     return min(max(k / n, 0.0), 1.0) if n > 0 else 0.0
-
-
-def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike | None = None,
-              progress: Callable[[int, int], None] | None = None,
-              setups: Sequence[Setup] | None = None) -> SimulationResult:
-    """Simulate ``cases`` together (one batch, one time loop). All must share a duration. With
-    ``setups`` (one per case, all of ``setup``'s batch key) case ``i`` runs with ``setups[i]``."""
-    cases = list(cases)
-    durations = {c.duration for c in cases}
-    if len(durations) != 1:
-        raise ConfigError("duration", sorted(durations), "one duration per batch")
-    cache = resolve_cache_dir(cache_dir)
-    model = setup.model()
-    field_ = WindField.for_cases(cases, setup.box, setup.site, setup.turbine.rotor.hub_height, cache,
-                                 setup.turbine.rotor_diameter)
-    x0, q0 = initial_conditions(model, setup.controller, [c.wind_speed for c in cases], setup.strategy,
-                                cache_dir=cache)
-    stages = setup.stages(model, cases, cache) if setups is None else setup.batch_stages(model, cases, list(setups),
-                                                                                         cache)
-    return simulate(model, field_, stages, setup.sim, cases[0].duration, x0, q0, progress,
-                    compiled=setup.compiled_stages)
 
 
 def _worker_ready() -> None:
@@ -168,21 +149,75 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
 def _batch_task(setup: Setup, cases: list[Case], cache_dir: str,
                 setups: list[Setup] | None = None, progress_file: str | None = None,
                 encoder: Callable[[dict], Any] | None = None, store=None,
-                keys: list[str] | None = None) -> tuple[list | None, dict, float]:
+                keys: list[str] | None = None,
+                warm_keys: list[str] | None = None) -> tuple[list | None, dict, float, float]:
     """Executor task: run one batch, return per-case arrays (each passed through ``encoder``, the
-    store's, when given), units and the wall time; with ``progress_file`` its step progress goes
-    there (see the module docstring). With ``store`` (a store on this host) and the cases'
-    ``keys``, the task puts the batch itself and returns None for the arrays."""
+    store's, when given), units, the wall time and the turbine-seconds resumed from baseline
+    runs; with ``progress_file`` its step progress goes there (see the module docstring). With
+    ``store`` (a store on this host) and the cases' ``keys``, the task puts the batch itself and
+    returns None for the arrays; and a baseline batch keeps its checkpoints, a TLAC batch with its
+    baseline runs' ``warm_keys`` resumes from theirs."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per task
-    res = run_batch(setup, cases, cache_dir, _FileProgress(progress_file) if progress_file else None, setups=setups)
+    res = _run_warm(setup, cases, cache_dir, _FileProgress(progress_file) if progress_file else None, setups, store,
+                    keys, warm_keys)
     per_case = [{"time": res.time, **{k: v[i] for k, v in res.channels.items()}} for i in range(len(cases))]
     units = {k: list(v) for k, v in res.units.items()}
     if store is not None:
         store.put_many(_entries(list(zip(setups or [setup] * len(cases), cases, strict=True)), keys, per_case, units))
-        return None, units, res.wall_time
+        return None, units, res.wall_time, res.resumed_steps * setup.sim.dt
     if encoder is not None:
         per_case = [encoder(arrays) for arrays in per_case]
-    return per_case, units, res.wall_time
+    return per_case, units, res.wall_time, res.resumed_steps * setup.sim.dt
+
+
+def _run_warm(setup, cases, cache, progress, setups, store, keys, warm_keys) -> SimulationResult:
+    """:func:`run_batch` with warm starts where the store and the cache are at hand
+    (tlac_core/simulation/warm_start.py): a baseline batch keeps its checkpoints under ``keys``;
+    a TLAC batch whose cases' baseline runs (``warm_keys``) all have them resumes from them."""
+    from tlac_core import _numba_cache
+    from tlac_core.simulation import warm_start
+
+    capture = store is not None and keys is not None and warm_keys is None and _captures(setup)
+    warm = None
+    if store is not None and warm_keys is not None:
+        checkpoints = [warm_start.load(cache, k) for k in warm_keys]
+        if all(c is not None for c in checkpoints) and warm_start.compatible(checkpoints,
+                                                                            _numba_cache.sources_digest()):
+            def baseline_of(i: int):
+                entry = store.get(warm_keys[i])
+                names = {str(n) for n in checkpoints[i]["rec_names"]}
+                return entry.arrays if entry is not None and names <= set(entry.arrays) else None
+            warm = (checkpoints, baseline_of)
+    res = run_batch(setup, cases, cache, progress, setups=setups, capture=capture, warm=warm)
+    if capture:
+        for key, arrays in zip(keys, res.checkpoints, strict=True):
+            if arrays is not None:
+                warm_start.save(cache, key, arrays)
+    return res
+
+
+def _captures(setup: Setup) -> bool:
+    """True for the runs TLAC runs warm-start from: the compiled baseline composition."""
+    from tlac_core.simulation.tlac_setup import TlacSetup
+
+    return not isinstance(setup, TlacSetup) and setup.controller_stage == "baseline" and setup.compiled_stages
+
+
+def _warm_keys(store, items: list[tuple[Setup, Case]], b: list[int]) -> list[str] | None:
+    """The store keys of the baseline runs a TLAC batch ``b`` of ``items`` follows (None for other batches)."""
+    from tlac_core.simulation.tlac_setup import TlacSetup
+
+    if not all(isinstance(items[i][0], TlacSetup) and items[i][0].compiled_stages for i in b):
+        return None
+    out = [""] * len(b)
+    by_setup: dict[int, list[int]] = {}
+    for j, i in enumerate(b):
+        by_setup.setdefault(id(items[i][0]), []).append(j)
+    for js in by_setup.values():
+        base = items[b[js[0]]][0].baseline
+        for j, key in zip(js, run_keys(store, base, [items[b[j]][1] for j in js]), strict=True):
+            out[j] = key
+    return out
 
 
 def _entries(pairs: list[tuple[Setup, Case]], keys: list[str], per_case: list, units: dict) -> list[tuple]:
@@ -207,6 +242,8 @@ class RunSummary:
     wall_s: float
     keys: list[str] = field(default_factory=list)  #: store key of every case, in input order
     simulated_s: float = 0.0  #: simulated turbine-seconds of the computed cases
+    #: of those, the turbine-seconds a warm start took from baseline runs (tlac_core/simulation/warm_start.py)
+    resumed_s: float = 0.0
 
     @property
     def turbine_s_per_wall_s(self) -> float:
@@ -214,7 +251,8 @@ class RunSummary:
 
     def as_dict(self) -> dict[str, Any]:
         return {"cases": self.cases, "computed": self.computed, "from_store": self.from_store,
-                "wall_s": round(self.wall_s, 3), "turbine_s_per_wall_s": round(self.turbine_s_per_wall_s, 1)}
+                "wall_s": round(self.wall_s, 3), "turbine_s_per_wall_s": round(self.turbine_s_per_wall_s, 1),
+                "resumed_s": round(self.resumed_s, 1)}
 
 
 def _meta(setup: Setup, case: Case, units: dict, spec: dict) -> tuple[dict, dict]:
@@ -318,8 +356,7 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
     rank: dict[Case, int] = {}
     for i in missing:
         rank.setdefault(items[i][1], len(rank))
-    groups = {g: sorted(idx, key=lambda i: rank[items[i][1]]) for g, idx in groups.items()}
-    batches = [idx[j:j + batch_size] for idx in groups.values() for j in range(0, len(idx), batch_size)]
+    batches = [b for idx in groups.values() for b in _deal(idx, [rank[items[i][1]] for i in idx], batch_size)]
     total = len(items)
     done_before = total - len(missing)
     if progress is not None:
@@ -344,10 +381,29 @@ def _run_items(items: list[tuple[Setup, Case]], store, executor, cache_dir, batc
             for n_b, b in enumerate(batches):
                 lead, batch_cases, mixed = _task_args(items, b)
                 futures.append(executor.submit(_batch_task, lead, batch_cases, cache, mixed, files[n_b], encoder, here,
-                                               None if here is None else [keys[i] for i in b]))
-        simulated = _run_batches(items, batches, keys, store, cache, futures, files, done_before, total,
-                                 progress, remaining)
-    return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated)
+                                               None if here is None else [keys[i] for i in b],
+                                               None if here is None else _warm_keys(store, items, b)))
+        simulated, resumed = _run_batches(items, batches, keys, store, cache, futures, files, done_before, total,
+                                          progress, remaining)
+    return RunSummary(total, len(missing), done_before, time.perf_counter() - started, keys, simulated, resumed)
+
+
+def _deal(idx: list[int], ranks: list[int], batch_size: int) -> list[list[int]]:
+    """``idx`` (item ``idx[j]`` of case rank ``ranks[j]``) dealt into the fewest batches of at
+    most ``batch_size``, their sizes within one: the cases go round the batches in turn, each
+    case's items next to each other (its twins). Neighbouring cases are often alike (an NTM
+    block, then an ETM block, whose cases derate sooner, so that a warm start saves them less);
+    dealt, they spread over the batches, which the pool's workers then finish at about the same
+    time."""
+    n_b = -(-len(idx) // batch_size)
+    pos: dict[int, int] = {}
+    for r in sorted(ranks):
+        pos.setdefault(r, len(pos))
+    rank_of = dict(zip(idx, ranks, strict=True))
+    order = sorted(idx, key=lambda i: (pos[rank_of[i]] % n_b, pos[rank_of[i]], i))
+    sizes = [len(idx) // n_b + (b < len(idx) % n_b) for b in range(n_b)]
+    ends = itertools.accumulate(sizes)
+    return [order[e - n:e] for n, e in zip(sizes, ends, strict=True)]
 
 
 def _task_args(items: list[tuple[Setup, Case]], b: list[int]) -> tuple:
@@ -375,9 +431,10 @@ def _wait_reporting(futures: list, n_b: int, files: list, batches: list, done: i
 
 
 def _run_batches(items, batches, keys, store, cache, futures, files, done_before, total, progress,
-                 remaining) -> float:
-    """Run (or wait for) ``batches`` in order, store every case, report; returns the simulated time [s]."""
-    simulated = 0.0
+                 remaining) -> tuple[float, float]:
+    """Run (or wait for) ``batches`` in order, store every case, report; returns the simulated time
+    and the part of it resumed from baseline runs [s]."""
+    simulated = resumed = 0.0
     done = done_before
     for n_b, b in enumerate(batches):
         if futures is None:
@@ -386,20 +443,24 @@ def _run_batches(items, batches, keys, store, cache, futures, files, done_before
                 if progress is not None:
                     progress(done + size * k / n, total)
             lead, batch_cases, mixed = _task_args(items, b)
-            res = run_batch(lead, batch_cases, cache, step_progress, setups=mixed)
+            res = _run_warm(lead, batch_cases, cache, step_progress, mixed, store, [keys[i] for i in b],
+                            _warm_keys(store, items, b))
             per_case = [{"time": res.time, **{k: v[j] for k, v in res.channels.items()}} for j in range(len(b))]
             units = {k: list(v) for k, v in res.units.items()}
+            resumed += res.resumed_steps * lead.sim.dt
         else:
             try:
-                per_case, units, _ = _wait_reporting(futures, n_b, files, batches, done, total, progress, remaining)
+                per_case, units, _, took = _wait_reporting(futures, n_b, files, batches, done, total, progress,
+                                                           remaining)
             except BaseException:
                 for f in futures[n_b:]:
                     f.cancel()
                 raise
+            resumed += took
         if per_case is not None:  # None: the task put its batch (one manifest update, either way)
             store.put_many(_entries([items[i] for i in b], [keys[i] for i in b], per_case, units))
         simulated += sum(items[i][1].duration for i in b)
         done += len(b)
         if progress is not None:
             progress(done, total)
-    return simulated
+    return simulated, resumed

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 from dataclasses import dataclass, field
@@ -45,6 +46,12 @@ class TlacSetup(Setup):
     def controller_name(self) -> str:
         return "tlac"
 
+    @functools.cached_property
+    def baseline(self) -> Setup:
+        """This setup without its supervisor: the baseline runs a TLAC run follows until its
+        supervisor first acts (tlac_core/simulation/warm_start.py)."""
+        return Setup(**{f.name: getattr(self, f.name) for f in dataclasses.fields(Setup)})
+
     def stages(self, model: TurbineModel, cases: list[Case], cache_dir=None) -> list[Stage]:
         return self._stages(model, self.tlac, self.thresholds, self.cutoff, cache_dir)
 
@@ -63,14 +70,23 @@ class TlacSetup(Setup):
         return self._stages(model, [s.tlac for s in setups], [s.thresholds for s in setups],
                             [s.cutoff for s in setups], cache_dir)
 
-    def _stages(self, model, params, thresholds, cutoff, cache_dir) -> list[Stage]:
-        self.check_calibration()
+    def supervisor_stage(self, setups: list[Setup] | None = None) -> Stage:
+        """The supervisor of a batch (with ``setups``, case ``i`` gets the parameters, thresholds and
+        cut-off of ``setups[i]``), compiled or the Python reference (``compiled_stages``)."""
+        if setups is None:
+            return self._supervisor(self.tlac, self.thresholds, self.cutoff)
+        return self._supervisor([s.tlac for s in setups], [s.thresholds for s in setups], [s.cutoff for s in setups])
+
+    def _supervisor(self, params, thresholds, cutoff) -> Stage:
         if self.compiled_stages:
             from tlac_core.control.compiled_tlac import CompiledTlacSupervisor
-            supervisor: Stage = CompiledTlacSupervisor(params, thresholds, cutoff)
-        else:
-            supervisor = TlacSupervisor(params, thresholds, cutoff)
-        return [self.estimator_stage(model, cache_dir), supervisor, self.baseline_stage()]
+            return CompiledTlacSupervisor(params, thresholds, cutoff)
+        return TlacSupervisor(params, thresholds, cutoff)
+
+    def _stages(self, model, params, thresholds, cutoff, cache_dir) -> list[Stage]:
+        self.check_calibration()
+        return [self.estimator_stage(model, cache_dir), self._supervisor(params, thresholds, cutoff),
+                self.baseline_stage()]
 
     def _describe(self) -> dict[str, Any]:
         d = super()._describe()

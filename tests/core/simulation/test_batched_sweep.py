@@ -48,9 +48,9 @@ def test_batched_sets_store_what_separate_runs_store(tmp_path, monkeypatch):
     batches = []
     real = runner.run_batch
 
-    def spy(setup, cases, cache_dir=None, progress=None, setups=None):
+    def spy(setup, cases, cache_dir=None, progress=None, setups=None, **warm):
         batches.append(len({s.digest for s in setups}) if setups is not None else 1)
-        return real(setup, cases, cache_dir, progress, setups=setups)
+        return real(setup, cases, cache_dir, progress, setups=setups, **warm)
 
     monkeypatch.setattr(runner, "run_batch", spy)
     batched = Store(tmp_path / "batched")

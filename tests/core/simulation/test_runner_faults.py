@@ -69,8 +69,8 @@ def test_a_task_executed_twice_stores_one_identical_result(tmp_path):
     store, cache = Store(tmp_path / "s"), tmp_path / "c"
     case = _cases(1, duration=30.0)[0]
     key = store.key_for(SETUP.key_spec(case))
-    first, units, _ = _batch_task(SETUP, [case], str(cache))
-    second, _, _ = _batch_task(SETUP, [case], str(cache))
+    first, units, _, _ = _batch_task(SETUP, [case], str(cache))
+    second, _, _, _ = _batch_task(SETUP, [case], str(cache))
     assert store.put(key, first[0], meta={"units": units}) is True
     assert store.put(key, second[0], meta={"units": units}) is False
     stored = store.get(key)
