@@ -2,12 +2,16 @@
 
 The baseline runs (needed for the thresholds) are computed first into a scratch store and not
 timed; then the TLAC run with two worker processes (target as the baseline: must <= 60 s, aim
-10 s) and the replay (must <= 0.3 s) are timed.
+10 s) and the replay (must <= 0.3 s) are timed. The TLAC run is timed warm-started from the
+baselines' checkpoints (tlac_core/simulation/warm_start.py) and from the start, alternated, and
+the ratio printed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
+import statistics
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -42,10 +46,27 @@ def main() -> dict:
                 times.append(time.perf_counter() - t0)
             print(f"replay of 36 cases x 700 s: {min(times):.3f} s best, {sorted(times)[2]:.3f} s median "
                   f"(must <= 0.3 s; detector statistics included)", flush=True)
-            t0 = time.perf_counter()
-            _, summary = ensure_runs(store, prepared.setup, cases, executor=ex, cache_dir=cache)
-            wall = time.perf_counter() - t0
+            # the TLAC run warm-started from the baselines' checkpoints (the default) and from the
+            # start (checkpoints moved aside), alternated, a new p_lim each
+            walls: dict[str, list[float]] = {"warm": [], "cold": []}
+            resumed = 0.0
+            for i, how in enumerate(("warm", "cold", "cold", "warm")):
+                tl = dataclasses.replace(prepared.setup, tlac=dataclasses.replace(params, p_lim=0.75 + 0.01 * i))
+                if how == "cold":
+                    (cache / "warm").rename(cache / "warm-aside")
+                t0 = time.perf_counter()
+                _, summary = ensure_runs(store, tl, cases, executor=ex, cache_dir=cache)
+                walls[how].append(time.perf_counter() - t0)
+                if how == "cold":
+                    (cache / "warm-aside").rename(cache / "warm")
+                else:
+                    resumed = summary.resumed_s
+                assert summary.computed == 36
+        wall, cold = statistics.mean(walls["warm"]), statistics.mean(walls["cold"])
         print(f"closed-loop TLAC, 2 workers: {wall:.1f} s wall, {36 * 700 / wall:.0f} turbine-s per wall-s "
               f"(must <= 60 s, target <= 10 s); peak RSS {peak_rss_mb():.0f} MiB", flush=True)
-        assert summary.computed == 36
-        return {"replay_s": min(times), "tlac_wall_s": wall, "tlac_turbine_s_per_wall_s": 36 * 700 / wall}
+        print(f"  warm-started from the baselines' checkpoints: {resumed:.0f} of {36 * 700} turbine-s resumed; "
+              f"{wall:.2f} s against {cold:.2f} s from the start: {wall / cold:.3f} x (means of two alternated "
+              "runs each)", flush=True)
+        return {"replay_s": min(times), "tlac_wall_s": wall, "tlac_turbine_s_per_wall_s": 36 * 700 / wall,
+                "tlac_cold_wall_s": cold, "warm_over_cold": wall / cold, "resumed_turbine_s": resumed}
