@@ -16,6 +16,7 @@ import numpy as np
 from tlac_core.config import Case
 from tlac_core.paths import resolve_cache_dir
 from tlac_core.schema import ConfigError
+from tlac_core.simulation import warm_start
 from tlac_core.simulation.engine import simulate
 from tlac_core.simulation.initial import initial_conditions
 from tlac_core.simulation.result import SimulationResult
@@ -56,8 +57,6 @@ def run_batch(setup: Setup, cases: Sequence[Case], cache_dir: str | os.PathLike 
     everyone = np.arange(len(cases))
     if warm is None:
         return run(everyone)
-    from tlac_core.simulation import warm_start
-
     checkpoints, baseline_of = warm
     supervisor = setup.supervisor_stage(None if setups is None else list(setups))
     n_steps = int(round(cases[0].duration / setup.sim.dt))

@@ -30,11 +30,13 @@ from tlac_core._jit import njit
 from tlac_core.control.compiled_tlac import _OUT as SUPERVISOR_OUT
 from tlac_core.control.compiled_tlac import _supervisor_kernel
 from tlac_core.simulation.recorder import Recorder, record
+from tlac_core.simulation.result import SimulationResult
 
-__all__ = ["WARM_EVERY", "Capture", "WarmStart", "resume_steps", "save", "load"]
+__all__ = ["WARM_EVERY", "Capture", "WarmStart", "resume_steps", "grouped_starts", "run_groups", "compatible",
+           "path_of", "save", "load"]
 
 #: steps between checkpoints (20 s at the default step: a resumed case re-runs 10 s on average
-#: before its departure; a checkpoint is about 4 kB a case, the estimates 34 kB a case per 100 s)
+#: before its departure; a checkpoint is about 4 kB a case, the estimates 48 kB a case per 100 s)
 WARM_EVERY = 400
 #: bump when what a checkpoint holds, or how it is restored, changes
 WARM_FORMAT = 1
@@ -216,9 +218,7 @@ def load(cache: str | os.PathLike, key: str) -> dict[str, np.ndarray] | None:
     try:
         with np.load(path_of(cache, key), allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError, KeyError, EOFError):
-        return None
-    except Exception:  # noqa: BLE001 - a damaged zip raises zipfile's own errors: a cache miss
+    except Exception:  # noqa: BLE001 - missing, or damaged (OSError, zipfile's errors, a bad header): a miss
         return None
 
 
@@ -256,8 +256,6 @@ def run_groups(run, starts: np.ndarray, checkpoints: list[dict], baseline: list[
     progress)`` runs the cases ``indices`` (a :class:`WarmStart`, or None from step 0) and gives
     their :class:`SimulationResult`. The groups' results are merged in batch order; progress is
     the batch's case-steps done, as steps of ``n_steps``."""
-    from tlac_core.simulation.result import SimulationResult
-
     groups = [np.flatnonzero(starts == k) for k in np.unique(starts)]
     total = sum(len(g) * (n_steps - starts[g[0]]) for g in groups)
     done, results = 0, []
