@@ -166,7 +166,6 @@ def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, d
     """The steps of :func:`simulate` as compiled chunks; progress after the same steps as the step
     loop (the first step, then every PROGRESS_STEPS and the last). Returns the last pitch and
     torque demands, the signals and the captured checkpoints (None without ``capture``)."""
-    from tlac_core import _numba_cache
     from tlac_core.simulation import warm_start
     from tlac_core.simulation.compiled_loop import CompiledLoop
 
@@ -178,7 +177,7 @@ def _run_compiled_loop(plant, model, stages, signals, rec, x, torque, n_steps, d
                         plant.lag_end, x, torque)
     if warm is not None:
         warm.loop(loop, stages, rec)
-    cap = warm_start.Capture(loop, stages, rec, n_steps, _numba_cache.sources_digest()) if capture else None
+    cap = warm_start.Capture(loop, stages, rec, n_steps) if capture else None
     while k < n_steps:
         stop = min(n_steps, 1 if k == 0 else k + PROGRESS_STEPS - (k - 1) % PROGRESS_STEPS)
         cuts = [] if cap is None else [c for c in cap.steps if k < c < stop]

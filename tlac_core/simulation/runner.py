@@ -174,15 +174,13 @@ def _run_warm(setup, cases, cache, progress, setups, store, keys, warm_keys) -> 
     """:func:`run_batch` with warm starts where the store and the cache are at hand
     (tlac_core/simulation/warm_start.py): a baseline batch keeps its checkpoints under ``keys``;
     a TLAC batch whose cases' baseline runs (``warm_keys``) all have them resumes from them."""
-    from tlac_core import _numba_cache
     from tlac_core.simulation import warm_start
 
-    capture = store is not None and keys is not None and warm_keys is None and _captures(setup)
+    capture = store is not None and keys is not None and _captures(setup)
     warm = None
     if store is not None and warm_keys is not None:
         checkpoints = [warm_start.load(cache, k) for k in warm_keys]
-        if all(c is not None for c in checkpoints) and warm_start.compatible(checkpoints,
-                                                                            _numba_cache.sources_digest()):
+        if all(c is not None for c in checkpoints) and warm_start.compatible(checkpoints):
             def baseline_of(i: int):
                 entry = store.get(warm_keys[i])
                 names = {str(n) for n in checkpoints[i]["rec_names"]}

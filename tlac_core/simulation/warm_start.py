@@ -27,8 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from tlac_core._jit import njit
+from tlac_core._numba_cache import sources_digest
 from tlac_core.control.compiled_tlac import _OUT as SUPERVISOR_OUT
 from tlac_core.control.compiled_tlac import _supervisor_kernel
+from tlac_core.paths import write_atomically
 from tlac_core.simulation.recorder import Recorder, record
 from tlac_core.simulation.result import SimulationResult
 
@@ -67,10 +69,10 @@ def _stage_states(stages) -> list[np.ndarray]:
 class Capture:
     """The checkpoints of a baseline batch, taken as its compiled loop runs (see the module doc)."""
 
-    def __init__(self, loop, stages, rec: Recorder, n_steps: int, digest: str):
+    def __init__(self, loop, stages, rec: Recorder, n_steps: int):
         self.steps = [k for k in range(WARM_EVERY, n_steps, WARM_EVERY) if k % rec.d == 0]
         n = loop.sig.shape[1]
-        self.loop, self.rec, self.digest = loop, rec, digest
+        self.loop, self.rec = loop, rec
         self.reset = np.stack([loop.sig[loop.rows[k]] for k in SUPERVISOR_INPUTS])  # the stages' reset
         loop.tap = (loop._rows(SUPERVISOR_INPUTS), np.zeros((self.steps[-1] if self.steps else 0, 3, n)))
         self.states = _stage_states(stages)
@@ -93,7 +95,7 @@ class Capture:
         inputs = self.loop.tap[1][: steps[-1]]
         out = []
         for c in range(self.reset.shape[1]):
-            d = {"format": np.int64(WARM_FORMAT), "digest": np.str_(self.digest), "steps": steps,
+            d = {"format": np.int64(WARM_FORMAT), "digest": np.str_(sources_digest()), "steps": steps,
                  "names": np.array(self.loop.names), "rec_names": np.array(self.rec.names),
                  "sig": np.array([s["sig"][:, c] for s in t]).reshape(m, -1),
                  "x": np.array([s["x"][c] for s in t]).reshape(m, -1),
@@ -187,8 +189,9 @@ class WarmStart:
                 channels[name][c, :kk] = run[name][:kk]
 
 
-def compatible(checkpoints: list[dict], digest: str) -> bool:
+def compatible(checkpoints: list[dict]) -> bool:
     """True when every checkpoint was written by these kernels, in this format."""
+    digest = sources_digest()
     return all(int(c.get("format", -1)) == WARM_FORMAT and str(c.get("digest", "")) == digest for c in checkpoints)
 
 
@@ -200,17 +203,10 @@ def path_of(cache: str | os.PathLike, key: str) -> Path:
 
 
 def save(cache: str | os.PathLike, key: str, arrays: dict[str, np.ndarray]) -> None:
-    """Write the checkpoints of run ``key`` (atomically: a reader sees the whole file or none);
-    a failure to write only costs a later TLAC run its warm start."""
-    path = path_of(cache, key)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    except OSError:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+    """Write the checkpoints of run ``key`` (as every cache file: a reader sees the whole file or
+    none); a failure to write only costs a later TLAC run its warm start."""
+    with contextlib.suppress(OSError):
+        write_atomically(path_of(cache, key), lambda fh: np.savez(fh, **arrays))
 
 
 def load(cache: str | os.PathLike, key: str) -> dict[str, np.ndarray] | None:
