@@ -189,6 +189,7 @@ def coherence_figure(coh: CoherenceResult, show_cases: bool = False) -> FigureDa
         fig,
         f"Coherence of estimate vs actual ({len(coh.cases)} cases, Welch {coh.nperseg} samples)",
         height=460,
+        legend_rows=2,  # drawn half the page wide: three channels and their crossings
     )
     crossings = ", ".join(
         f"{n} {('never' if coh.crossing.get(n) is None else format(coh.crossing[n], '.3f') + ' Hz')}"

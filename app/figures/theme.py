@@ -17,7 +17,7 @@ from __future__ import annotations
 import plotly.graph_objects as go
 
 __all__ = ["COLORS", "CHANNEL_COLORS", "DASH", "TEMPLATE", "TEMPLATE_DARK", "DARK_COLORS", "FONT_FAMILY", "SCHEMES",
-           "apply", "for_scheme"]
+           "apply", "for_scheme", "top_margin"]
 
 FONT_FAMILY = "Inter, 'Helvetica Neue', Helvetica, Arial, sans-serif"
 
@@ -127,6 +127,26 @@ TEMPLATE = go.layout.Template(
 )
 
 
+#: the legend's top edge below the container's top [px] (under the title), the room of one of its
+#: rows and below it [px]: plotly.js drew one row (font 11) 29 px high with 12 px under it, 33 px
+#: with a shape's legend item (the closed-loop time series); 30 and 16 hold every figure's legend
+#: in the browser tests' 1500 px wide page (tests/app/test_browser.py)
+LEGEND_TOP, LEGEND_ROW, LEGEND_GAP = 40, 30, 16
+TITLE_ONLY = 48  #: the top margin under the title alone [px]
+PANEL_TITLES = 26  #: the room of subplot titles above the plots [px]
+
+
+def top_margin(legend_rows: int = 1, panel_titles: bool = False) -> int:
+    """The top margin [px] that holds the title, ``legend_rows`` legend rows and, with
+    ``panel_titles``, the subplot titles. plotly.js's automargin still makes room for a legend that
+    takes more rows than that, but only by drawing the figure a second time (the coherence and
+    the estimation time series were drawn twice on the way to the first view)."""
+    rows = max(int(legend_rows), 0)
+    if rows == 0:
+        return TITLE_ONLY + (PANEL_TITLES if panel_titles else 0)
+    return LEGEND_TOP + LEGEND_ROW * rows + (PANEL_TITLES if panel_titles else LEGEND_GAP)
+
+
 def apply(
     fig: go.Figure,
     title: str,
@@ -140,12 +160,12 @@ def apply(
     the legend (``legend_rows`` lines, just under the title) and, with ``panel_titles``, the
     subplot titles above the plots; ``layout`` overrides anything. Returns ``fig``."""
     h = int(height or 450)
-    top = 48 + 22 * max(legend_rows, 0) + (26 if panel_titles else 0)
+    top = top_margin(legend_rows, panel_titles)
     fig.update_layout(
         template=TEMPLATE,
         height=h,
         title=dict(text=title, yref="container", y=1 - 10 / h, yanchor="top"),
-        legend=dict(yref="container", y=1 - 40 / h, yanchor="top"),
+        legend=dict(yref="container", y=1 - LEGEND_TOP / h, yanchor="top"),
         margin=dict(t=top),
     )
     fig.update_layout(**layout)

@@ -60,6 +60,11 @@ _HAS_DATA = ("(g) => { const n = (v) => !!v && ((v.length > 0) "
 #: true when the page's plotly.js knows every trace's type (an unregistered type, say one missing
 #: from assets/vendor/plotly-tlac.min.js, is kept in _fullData as an invisible scatter, silently)
 _TYPES_KNOWN = "(g) => g._fullData.every(f => f.type === (g.data[f.index].type || 'scatter'))"
+#: the margins plotly.js's automargin widened beyond the figure's own (each widening draws the
+#: figure a second time): {side: [given, drawn]} [px]
+_PUSHED = ("(g) => { const m = g._fullLayout.margin, s = g._fullLayout._size, out = {}; "
+           "for (const k of ['l', 'r', 't', 'b']) if (Math.round(s[k]) > m[k]) out[k] = [m[k], Math.round(s[k])]; "
+           "return out; }")
 
 
 def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = True) -> None:
@@ -76,6 +81,10 @@ def _wait_figure(page: Page, figure: str, timeout: float = 30_000, data: bool = 
         assert has, f"{figure} has no data: {caption}"
     known = page.evaluate(f"() => ({_TYPES_KNOWN})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
     assert known, f"{figure} has a trace type the page's plotly.js does not know"
+    # the top margin app.figures.theme.apply gives holds the title and the legend: plotly.js did not
+    # widen it, which costs a second drawing of the figure (the sides hold the data's tick labels)
+    pushed = page.evaluate(f"() => ({_PUSHED})(document.querySelector('#{ids.graph(figure)} .js-plotly-plot'))")
+    assert "t" not in pushed, f"{figure}: plotly.js widened its top margin (given, drawn): {pushed['t']}"
 
 
 @pytest.fixture
