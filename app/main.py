@@ -21,6 +21,7 @@ Serving settings applied to the Flask server:
 from __future__ import annotations
 
 import logging
+import re
 import uuid
 from pathlib import Path
 
@@ -33,7 +34,7 @@ from app.services import Services
 from app.settings import AppSettings, is_loopback
 from app.views import AppContext, register_all, start_warm_up
 
-__all__ = ["create_app", "content_security_policy", "ASSETS"]
+__all__ = ["create_app", "content_security_policy", "ASSETS", "TlacDash"]
 
 log = logging.getLogger("tlac.app")
 
@@ -41,6 +42,22 @@ log = logging.getLogger("tlac.app")
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 
 _LOOPBACK_NAMES = ["127.0.0.1", "localhost", "::1", "[::1]"]
+
+
+#: Dash's @babel/polyfill script tag (core-js and regenerator-runtime)
+_POLYFILL_TAG = re.compile(r'<script src="[^"]*/deps/polyfill@[^"]*"></script>\s*')
+
+
+class TlacDash(Dash):
+    """Dash without its @babel/polyfill: the page gets ``regeneratorRuntime``, which
+    dash-renderer, dcc and dash_table call, from assets/vendor/regenerator-runtime.js (an asset,
+    so it loads before dash-renderer), and leaves core-js out. Its ES2015 polyfills are idle in
+    the browsers the app is for, and evaluating them took about 0.1 s of the page's main
+    thread before the first view (tests/app/test_browser.py checks the page without it)."""
+
+    def interpolate_index(self, **kwargs):  # Dash's documented hook for the index page
+        kwargs["scripts"] = _POLYFILL_TAG.sub("", kwargs.get("scripts", ""), count=1)
+        return super().interpolate_index(**kwargs)
 
 
 def content_security_policy(script_hashes) -> str:
@@ -91,7 +108,7 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     # (tests/app/test_callbacks.py): with it, Dash builds the page once at start and sends it again
     # in every page as a 121 kB validation layout that the browser walks before the first callback
     # (0.2 s of server and 0.3 s of browser time on the way to the first view).
-    app = Dash(__name__, title="tlac — TLAC tuning", assets_folder=str(ASSETS), update_title=None,
+    app = TlacDash(__name__, title="tlac — TLAC tuning", assets_folder=str(ASSETS), update_title=None,
                background_callback_manager=manager, serve_locally=True, compress=False,
                suppress_callback_exceptions=not settings.debug)
     actx = AppContext(svc=svc, records=records, settings=settings, uid=uuid.uuid4().hex)

@@ -148,6 +148,10 @@ def test_every_view_renders_without_console_errors(page: Page, live_app, errors)
     assert page.evaluate("window.Plotly.version") == get_plotlyjs_version()
     assert [u for u in requested if "plotly-tlac.min.js" in u]
     assert not [u for u in requested if "plotly.min.js" in u and "plotly-tlac" not in u]
+    # Dash's @babel/polyfill is left out (app.main.TlacDash); the regenerator runtime its code
+    # calls comes from assets/vendor/regenerator-runtime.js, and every view below renders with it
+    assert not [u for u in requested if "/deps/polyfill@" in u]
+    assert page.evaluate("[typeof regeneratorRuntime.mark, typeof window._babelPolyfill]") == ["function", "undefined"]
     assert time.time() - t0 < 30
     for view, figures in ids.VIEWS.items():
         page.click(f"#tab-{view}")
