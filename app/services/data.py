@@ -232,6 +232,11 @@ class Services(HistoryMixin, ImportedMixin):
         """How many baseline runs of the held-out threshold set the store lacks."""
         return self._missing_threshold()
 
+    def baseline_inputs(self) -> tuple[list[str], list[str]]:
+        """The store keys of the evaluated baseline runs and of the threshold set's, in case order:
+        what every baseline-only result derives from (an entry's content is fixed by its key)."""
+        return self._keys(self.setup), self._threshold_keys()
+
     def _threshold_keys(self) -> list[str]:
         return self._setup_keys.get(("thr", self.threshold_setup.digest),
                                     lambda: run_keys(self.store, self.threshold_setup, self.threshold_cases))

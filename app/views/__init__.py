@@ -63,15 +63,15 @@ def figure_builders():
 def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
     """Build the first view's figures (preview strip, estimation tab) for the default state: the
     default parameters, and the case the page's pickers start on (the top case by derated time),
-    so that the page's layout, which carries them, finds them built (and drawn: the long lines
-    reduced to the screen's resolution, app.views.common.drawn_figure)."""
+    so that the page's layout, which carries them, finds them built and drawn (the long lines
+    reduced to the screen's resolution), or read from an earlier start's (app.views.common.first_view)."""
     from app.views.case_picker import default_case
-    from app.views.common import drawn_figure, guarded, make_state, memoised
+    from app.views.common import first_view, make_state, memoised
 
     state = make_state(None, est_case=default_case(svc) if "estimation" in views else None)
     for view in views:
         for name, thunk in memoised(svc, state, figure_builders()[view](svc, state)).items():
-            drawn_figure(name, guarded(thunk).figure)
+            first_view(svc, state, name, thunk)
 
 
 #: the warm-up's steps in the order the page shows them: (stage, its figures built too, the pause

@@ -34,11 +34,12 @@ from app.services import (
     params_digest,
 )
 from app.services.memo import Memo
+from app.views import saved_figures
 from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
            "modebar_config", "memoised", "set_name", "drawn", "drawn_figure", "FORMAT_TITLES",
-           "BASELINE_ONLY"]
+           "BASELINE_ONLY", "first_view"]
 
 log = logging.getLogger("tlac.app")
 
@@ -193,12 +194,33 @@ def drawn(name: str, fd: FigureData) -> tuple:
     return figure, (fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}")
 
 
-def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str) -> list:
-    """Callback values (figure, caption, config per name) of a view."""
+#: (services, figure, state) -> (figure, caption) of the page's first view, as drawn
+_FIRST_VIEW = Memo(16)
+
+
+def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
+    """(figure, caption) of the :data:`BASELINE_ONLY` figure ``name`` as the page's first view
+    shows it: saved on disk by an earlier start when it was drawn for the same inputs
+    (app.views.saved_figures), else built, drawn and saved; kept in memory once shown. A failed
+    build gives :func:`guarded`'s placeholder, neither kept nor saved."""
+    try:
+        return _FIRST_VIEW.get((id(svc), name, state), lambda: saved_figures.load_or_build(
+            svc, state, name, lambda: drawn(name, thunk())))
+    except Exception:  # noqa: BLE001 - guarded says why on the page (and logs a bug)
+        return drawn(name, guarded(thunk))
+
+
+def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str,
+           first: tuple | None = None) -> list:
+    """Callback values (figure, caption, config per name) of a view; ``first`` = (services, state):
+    for the page's first view, whose baseline-only figures may come from disk (:func:`first_view`)."""
     out: list = []
     scheme = request_scheme()  # the browser's light or dark (the exports stay light)
     for n in names:
-        figure, caption = drawn(n, guarded(thunks[n]))
+        if first is not None and n in BASELINE_ONLY:
+            figure, caption = first_view(*first, n, thunks[n])
+        else:
+            figure, caption = drawn(n, guarded(thunks[n]))
         out += [for_scheme(figure, scheme), caption, modebar_config(n, digest)]
     return out
 

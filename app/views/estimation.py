@@ -29,7 +29,7 @@ def layout(svc, case: int | None = None) -> html.Div:
     drawn = {}
     if case is not None and VIEW == FIRST_TAB:
         state = make_state(None, est_case=case)
-        out = render(memoised(svc, state, figures(svc, state)), VIEWS[VIEW], set_name(svc, state))
+        out = render(memoised(svc, state, figures(svc, state)), VIEWS[VIEW], set_name(svc, state), (svc, state))
         drawn = {name: out[3 * k: 3 * k + 3] for k, name in enumerate(VIEWS[VIEW])}
     cards = {name: figure_card(name, title, drawn=drawn.get(name)) for name, title in TITLES.items()}
     return html.Div(className="view", children=[

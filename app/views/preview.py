@@ -66,8 +66,9 @@ def figures(svc, state: ViewState) -> dict:
     return {"replay-summary": summary}
 
 
-def update_preview(svc, params_data, baseline_state) -> list:
-    """[KPI boxes, replay-summary figure, caption, config]."""
+def update_preview(svc, params_data, baseline_state, first: bool = False) -> list:
+    """[KPI boxes, replay-summary figure, caption, config]; ``first``: for the page's first view
+    (its figure may come from disk, app.views.common.first_view)."""
     if not (baseline_state or {}).get("ready"):
         raise PreventUpdate
     state = make_state(params_data)
@@ -76,7 +77,8 @@ def update_preview(svc, params_data, baseline_state) -> list:
         summary = {**pv.summary, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
     except (BaselineMissing, ConfigError, StoreError):
         summary = None
-    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, set_name(svc, state))]
+    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, set_name(svc, state),
+                                   (svc, state) if first else None)]
 
 
 def closed_loop_status(svc, params_data, baseline_state) -> html.Span:

@@ -1,0 +1,115 @@
+"""The first view's figures saved on disk (app.views.saved_figures): a later start draws them
+from disk as a build draws them, and only for the same inputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import plotly.graph_objects as go
+import pytest
+from plotly.io.json import to_json_plotly
+
+from app import ids, layout
+from app.services import Services
+from app.views import AppContext, estimation, prebuild_first_view, preview, saved_figures
+from app.views.common import first_view, make_state
+from tests.app.test_first_view import _components
+
+FIRST_VIEW = ("replay-summary", *ids.VIEWS[ids.FIRST_TAB])
+
+
+def _services(env, cache: Path) -> Services:
+    return Services(cache, str(env.set_file), threshold_set=str(env.thr_file), n_boot=20)
+
+
+def _context(actx, svc) -> AppContext:
+    return AppContext(svc=svc, records=actx.records, settings=actx.settings, uid="saved")
+
+
+def _fail(*_a, **_k):
+    raise AssertionError("a figure was built")
+
+
+def test_a_later_start_draws_the_first_view_from_disk_as_a_build_draws_it(env, fresh_store, actx, monkeypatch):
+    first_svc = _services(env, fresh_store)  # kept alive: the memos are per services object (id)
+    built = layout.shell(_context(actx, first_svc))  # builds, draws, saves
+    assert len(list((fresh_store / "figures").glob("*.json"))) == len(FIRST_VIEW)
+    for name in ("replay_summary",):
+        monkeypatch.setattr(preview, name, _fail)
+    for name in ("estimation_timeseries", "coherence_figure", "error_histograms"):
+        monkeypatch.setattr(estimation, name, _fail)
+    later = _services(env, fresh_store)  # as another process's services: nothing in memory
+    assert later is not first_svc
+    prebuild_first_view(later)  # the warm-up: reads them
+    page, first = _components(layout.shell(_context(actx, later))), _components(built)
+    for name in FIRST_VIEW:
+        figure = page[ids.graph(name)]["figure"]
+        assert figure["data"] and figure == first[ids.graph(name)]["figure"], name
+        assert page[ids.caption(name)]["children"] == first[ids.caption(name)]["children"], name
+
+
+def _stub(root: Path, writable: bool = True, keys=(["a" * 40], ["b" * 40])) -> SimpleNamespace:
+    return SimpleNamespace(store_root=root, writable=writable, baseline_inputs=lambda: keys,
+                           init_args=("cache", "reference", None, 200), case_set_description=lambda: "set",
+                           threshold_note=lambda mode: f"thresholds {mode}")
+
+
+def _figure(y) -> tuple:
+    return go.Figure(go.Scatter(y=y)), f"caption {y}"
+
+
+def test_only_the_same_inputs_read_a_saved_figure(tmp_path, monkeypatch):
+    calls = []
+
+    def build(y=(1.0, 2.0)):
+        calls.append(y)
+        return _figure(list(y))
+
+    svc, state = _stub(tmp_path), make_state(None, est_case=1)
+    figure, caption = saved_figures.load_or_build(svc, state, "coherence", build)
+    again = saved_figures.load_or_build(svc, state, "coherence", build)
+    assert len(calls) == 1 and again[1] == caption
+    assert again[0] == json.loads(to_json_plotly(figure))  # the drawn JSON, as the page receives it
+    others = [(svc, make_state(None, est_case=2), "coherence"), (svc, state, "error-histograms"),
+              (_stub(tmp_path, keys=(["c" * 40], ["b" * 40])), state, "coherence"),
+              (_stub(tmp_path, keys=(["a" * 40], ["d" * 40])), state, "coherence")]
+    for k, (s, st, name) in enumerate(others):
+        saved_figures.load_or_build(s, st, name, build)
+        assert len(calls) == 2 + k, (k, name)
+    monkeypatch.setattr(saved_figures, "sources_digest", lambda: "other code")
+    saved_figures.load_or_build(svc, state, "coherence", build)
+    assert len(calls) == 6
+
+
+def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tmp_path, caplog):
+    svc, state = _stub(tmp_path), make_state(None)
+    saved_figures.load_or_build(svc, state, "coherence", lambda: _figure([1.0]))
+    (path,) = (tmp_path / "figures").glob("*.json")
+    path.write_text('{"format": 1, "caption": "x", "fig')
+    figure, _ = saved_figures.load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
+    assert "unusable" in caption_text(caplog) and isinstance(figure, go.Figure)
+    assert json.loads(path.read_text())["figure"]["data"][0]["y"]  # written again, whole
+    path.unlink()
+    with pytest.raises(ZeroDivisionError):
+        saved_figures.load_or_build(svc, state, "coherence", lambda: 1 / 0)
+    assert not path.exists()
+    read_only = _stub(tmp_path / "ro", writable=False)
+    assert saved_figures.load_or_build(read_only, state, "coherence", lambda: _figure([1.0]))[1] == "caption [1.0]"
+    assert not (tmp_path / "ro").exists()
+
+
+def caption_text(caplog) -> str:
+    return " ".join(r.getMessage() for r in caplog.records)
+
+
+def test_a_first_view_figure_whose_build_fails_shows_why_and_is_not_kept(env, fresh_store):
+    svc = _services(env, fresh_store)
+    state = make_state(None)
+    figure, caption = first_view(svc, state, "coherence", lambda: 1 / 0)
+    assert "failed" in caption and "ZeroDivisionError" in caption
+    assert not (fresh_store / "figures").exists()
+    thunk = estimation.figures(svc, state)["coherence"]
+    assert first_view(svc, state, "coherence", thunk)[0].data  # tried again, built, saved
+    assert len(list((fresh_store / "figures").glob("*.json"))) == 1
