@@ -6,9 +6,10 @@ RunData of one ordered list of store keys: one ``.npy`` of shape (n_channels, n_
 and a JSON header (channel names, units, the time grid, the keys, the SHA-256 of the array).
 It is derived data under ``<store root>/snapshots/``, named by a digest of the keys (an entry's
 content is fixed by its key, so the same keys give the same data). A snapshot is used only when
-every one of its keys is still in the store and its checksum holds; anything else (missing,
-corrupt, another format) reads as a miss and the caller loads entry by entry and writes a fresh
-one. Nothing is unpickled (``allow_pickle=False``). A loaded snapshot's channels are read-only
+every one of its keys is still in the store and its checksum holds (checked on the array's
+first read, then while the file stays the one checked: ``<digest>.verified``); anything else
+(missing, corrupt, another format) reads as a miss and the caller loads entry by entry and writes
+a fresh one. Nothing is unpickled (``allow_pickle=False``). A loaded snapshot's channels are read-only
 views of the memory-mapped file.
 """
 
@@ -49,6 +50,28 @@ def _sha256(a: np.ndarray) -> str:
     return hashlib.sha256(memoryview(np.ascontiguousarray(a)).cast("B")).hexdigest()
 
 
+def _stamp(path: Path) -> list[int]:
+    st = path.stat()
+    return [st.st_ino, st.st_size, st.st_mtime_ns]
+
+
+def _verified(base: Path, stack: np.ndarray, sha256: str) -> bool:
+    """Whether the array file of ``base`` holds ``sha256``: checked on its first read (0.06 s for
+    the reference threshold set's 100 MB), then trusted while the file is the one that was
+    checked (same inode, size and modification time, kept in ``<base>.verified``), as the store
+    checks an entry on its first read."""
+    npy, seal = base.with_suffix(".npy"), base.with_suffix(".verified")
+    stamp = _stamp(npy)
+    with contextlib.suppress(OSError, ValueError):
+        if json.loads(seal.read_bytes()) == {"sha256": sha256, "file": stamp}:
+            return True
+    if _sha256(stack) != sha256:
+        return False
+    with contextlib.suppress(OSError):
+        write_atomically(seal, lambda fh: fh.write(json.dumps({"sha256": sha256, "file": stamp}).encode()))
+    return True
+
+
 def load_snapshot(root: str | os.PathLike, keys: Sequence[str], case_rows: Sequence[dict]) -> RunData | None:
     """The RunData of ``keys`` from its snapshot, or None (no snapshot, or not valid)."""
     base = snapshot_path(root, keys)
@@ -61,11 +84,12 @@ def load_snapshot(root: str | os.PathLike, keys: Sequence[str], case_rows: Seque
         if head.get("format") != FORMAT or head.get("keys") != list(keys):
             raise ValueError("another format or other keys")
         # mapped, not read: the page cache serves it, shared and read-only (reading 70 MB into fresh
-        # memory took 0.9 s of page faults on a 2-core VM, mapping it and checking its sum 0.06 s)
+        # memory took 0.9 s of page faults on a 2-core VM, mapping it and checking its sum 0.06 s;
+        # the sum is checked on its first read only)
         stack = np.load(base.with_suffix(".npy"), allow_pickle=False, mmap_mode="r")
         names = head["channels"]
         time = np.asarray(head["time"], dtype=float)
-        if stack.shape != (len(names), len(keys), time.size) or _sha256(stack) != head["sha256"]:
+        if stack.shape != (len(names), len(keys), time.size) or not _verified(base, stack, head["sha256"]):
             raise ValueError("shape or checksum mismatch")
     except FileNotFoundError:
         return None
@@ -73,7 +97,7 @@ def load_snapshot(root: str | os.PathLike, keys: Sequence[str], case_rows: Seque
         log.warning("snapshot %s unusable (%s); loading the runs one by one", base.name, exc)
         return None
     with contextlib.suppress(OSError):
-        os.utime(base.with_suffix(".npy"))  # recently used: pruned last
+        os.utime(base.with_suffix(".json"))  # recently used: pruned last (the array's times stay its own)
     channels = {name: stack[i] for i, name in enumerate(names)}
     units = {k: tuple(v) for k, v in head["units"].items()}
     return RunData(time, channels, pd.DataFrame(list(case_rows), columns=list(CASE_COLUMNS)), units)
@@ -102,6 +126,6 @@ def save_snapshot(root: str | os.PathLike, keys: Sequence[str], data: RunData) -
 
 def _prune(directory: Path) -> None:
     """Remove all but the :data:`MAX_SNAPSHOTS` most recently used snapshots."""
-    for old in least_recent(directory, "*.npy", MAX_SNAPSHOTS):
-        for p in (old, old.with_suffix(".json")):
+    for old in least_recent(directory, "*.json", MAX_SNAPSHOTS):  # a load touches the header
+        for p in (old.with_suffix(".npy"), old.with_suffix(".verified"), old):
             p.unlink(missing_ok=True)

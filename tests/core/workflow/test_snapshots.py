@@ -96,6 +96,28 @@ def test_a_corrupt_snapshot_is_not_served(tmp_path):
     assert npy.read_bytes() != bytes(raw)  # rewritten from the entries
 
 
+def test_the_checksum_is_checked_on_the_first_read_and_again_when_the_file_changes(tmp_path, monkeypatch):
+    import tlac_core.workflow.snapshots as snapshots
+
+    hashed = []
+    real = snapshots._sha256
+    monkeypatch.setattr(snapshots, "_sha256", lambda a: hashed.append(a.shape) or real(a))
+    store = _store(tmp_path)
+    load_runs(store, SETUP, CASES)  # entry by entry, the snapshot written (its sum computed)
+    assert len(hashed) == 1
+    load_runs(store, SETUP, CASES)  # the first read of the snapshot: checked
+    assert len(hashed) == 2
+    for _ in range(2):  # then trusted while the file is the one checked
+        data = load_runs(store, SETUP, CASES)
+    assert len(hashed) == 2 and all(np.array_equal(data[n], v) for n, v in _by_entry(store).items())
+    npy = snapshot_path(store.root, _keys(store)).with_suffix(".npy")
+    raw = bytearray(npy.read_bytes())
+    raw[-3] ^= 0xFF
+    npy.write_bytes(bytes(raw))  # another file: checked again, and refused
+    data = load_runs(store, SETUP, CASES)
+    assert len(hashed) >= 3 and all(np.array_equal(data[n], v) for n, v in _by_entry(store).items())
+
+
 def test_a_snapshot_does_not_hide_an_entry_removed_from_the_store(tmp_path):
     store = _store(tmp_path)
     load_runs(store, SETUP, CASES)
