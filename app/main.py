@@ -109,8 +109,8 @@ def create_app(settings: AppSettings | None = None, services: Services | None = 
     # in every page as a 121 kB validation layout that the browser walks before the first callback
     # (0.2 s of server and 0.3 s of browser time on the way to the first view).
     app = TlacDash(__name__, title="tlac — TLAC tuning", assets_folder=str(ASSETS), update_title=None,
-               background_callback_manager=manager, serve_locally=True, compress=False,
-               suppress_callback_exceptions=not settings.debug)
+                   background_callback_manager=manager, serve_locally=True, compress=False,
+                   suppress_callback_exceptions=not settings.debug)
     actx = AppContext(svc=svc, records=records, settings=settings, uid=uuid.uuid4().hex)
     # Dash also builds the page once at its first request, only to check it: that build must not
     # wait for the default case, or it would hold the first answer

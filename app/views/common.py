@@ -206,7 +206,7 @@ def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]
     try:
         return _FIRST_VIEW.get((id(svc), name, state), lambda: saved_figures.load_or_build(
             svc, state, name, lambda: drawn(name, thunk())))
-    except Exception:  # noqa: BLE001 - guarded says why on the page (and logs a bug)
+    except Exception:  # guarded says why on the page (and logs a bug)
         return drawn(name, guarded(thunk))
 
 

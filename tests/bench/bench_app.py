@@ -10,9 +10,10 @@ Figures and targets:
   points at the screen's resolution); median, min and
   max of four starts on a store that has the sets' snapshots and coherence and the first view's
   saved figures (derived data that the first start after a store got new runs builds: that start
-  is printed on its own, as ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab within 3 s. Beside them, the
-  CPU each side has used by the first tab (both share the machine's cores): ``server_cpu_s``, the
-  server process (user + system), and ``browser_main_s``, the page's main thread (Chromium's
+  is printed on its own, as ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab
+  within 3 s. Beside them, the CPU each side has used by the first tab (both share the machine's
+  cores): ``server_cpu_s``, the server process (user + system), and ``browser_main_s``, the page's
+  main thread (Chromium's
   TaskDuration, from the DevTools Performance metrics).
 - ``preview_server_ms``: server-side time of the preview callback per slider move of q (thresholds
   and replay on memoised detector statistics), median and max over the moves; ``preview_tbs_ms``

@@ -56,8 +56,8 @@ def _stamp(path: Path) -> list[int]:
 
 
 def _verified(base: Path, stack: np.ndarray, sha256: str) -> bool:
-    """Whether the array file of ``base`` holds ``sha256``: checked on its first read (0.06 s for
-    the reference threshold set's 100 MB), then trusted while the file is the one that was
+    """Whether the array file of ``base`` holds ``sha256``: checked on its first read (the
+    dashboard's two sets, 112 MB, took 0.06-0.11 s of each start), then trusted while the file is the one that was
     checked (same inode, size and modification time, kept in ``<base>.verified``), as the store
     checks an entry on its first read."""
     npy, seal = base.with_suffix(".npy"), base.with_suffix(".verified")
