@@ -22,6 +22,7 @@ the least recently used removed first.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -76,10 +77,8 @@ def _load(path: Path) -> tuple | None:
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         log.warning("saved figure %s unusable (%s); building it", path.name, exc)
         return None
-    try:
+    with contextlib.suppress(OSError):
         os.utime(path)  # recently used: pruned last
-    except OSError:
-        pass
     return figure, caption
 
 

@@ -89,7 +89,7 @@ def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tm
     (path,) = (tmp_path / "figures").glob("*.json")
     path.write_text('{"format": 1, "caption": "x", "fig')
     figure, _ = saved_figures.load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
-    assert "unusable" in caption_text(caplog) and isinstance(figure, go.Figure)
+    assert "unusable" in _logged(caplog) and isinstance(figure, go.Figure)
     assert json.loads(path.read_text())["figure"]["data"][0]["y"]  # written again, whole
     path.unlink()
     with pytest.raises(ZeroDivisionError):
@@ -100,7 +100,7 @@ def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tm
     assert not (tmp_path / "ro").exists()
 
 
-def caption_text(caplog) -> str:
+def _logged(caplog) -> str:
     return " ".join(r.getMessage() for r in caplog.records)
 
 
