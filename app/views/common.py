@@ -17,6 +17,7 @@ from typing import Any
 import pandas as pd
 from dash import Output, dcc, html
 from dash.exceptions import PreventUpdate
+from plotly.io.json import to_json_plotly
 
 from app import ids
 from app.figures.common import FigureData, empty_figure, export_name, graph_config
@@ -32,9 +33,9 @@ from app.services import (
     check_params,
     default_values,
     params_digest,
+    saved_figures,
 )
 from app.services.memo import Memo
-from app.views import saved_figures
 from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
@@ -201,13 +202,22 @@ _FIRST_VIEW = Memo(16)
 def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
     """(figure, caption) of the :data:`BASELINE_ONLY` figure ``name`` as the page's first view
     shows it: saved on disk by an earlier start when it was drawn for the same inputs
-    (app.views.saved_figures), else built, drawn and saved; kept in memory once shown. A failed
+    (app.services.saved_figures), else built, drawn and saved; kept in memory once shown. A failed
     build gives :func:`guarded`'s placeholder, neither kept nor saved."""
     try:
-        return _FIRST_VIEW.get((id(svc), name, state), lambda: saved_figures.load_or_build(
-            svc, state, name, lambda: drawn(name, thunk())))
+        return _FIRST_VIEW.get((id(svc), name, state), lambda: _saved_or_built(svc, state, name, thunk))
     except Exception:  # guarded says why on the page (and logs a bug)
         return drawn(name, guarded(thunk))
+
+
+def _saved_or_built(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
+    key = saved_figures.figure_key(svc, state, name)
+    saved = saved_figures.load(svc, key)
+    if saved is not None:
+        return saved
+    figure, caption = drawn(name, thunk())
+    saved_figures.save(svc, key, to_json_plotly(figure), caption)
+    return figure, caption
 
 
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str,

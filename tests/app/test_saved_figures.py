@@ -1,5 +1,6 @@
-"""The first view's figures saved on disk (app.views.saved_figures): a later start draws them
-from disk as a build draws them, and only for the same inputs."""
+"""The first view's figures saved on disk (app.services.saved_figures, read and written by
+app.views.common.first_view): a later start draws them from disk as a build draws them, and only
+for the same inputs."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ import pytest
 from plotly.io.json import to_json_plotly
 
 from app import ids, layout
-from app.services import Services
-from app.views import AppContext, estimation, prebuild_first_view, preview, saved_figures
-from app.views.common import first_view, make_state
+from app.figures.common import FigureData
+from app.services import Services, saved_figures
+from app.views import AppContext, estimation, prebuild_first_view, preview
+from app.views.common import _saved_or_built, first_view, make_state
 from tests.app.test_first_view import _components
 
 FIRST_VIEW = ("replay-summary", *ids.VIEWS[ids.FIRST_TAB])
@@ -56,8 +58,13 @@ def _stub(root: Path, writable: bool = True, keys=(["a" * 40], ["b" * 40])) -> S
                            threshold_note=lambda mode: f"thresholds {mode}")
 
 
-def _figure(y) -> tuple:
-    return go.Figure(go.Scatter(y=y)), f"caption {y}"
+def _figure(y) -> FigureData:
+    return FigureData(go.Figure(go.Scatter(y=y)), None, f"caption {y}")
+
+
+def load_or_build(svc, state, name, build):
+    """The first view's disk path for one figure (no memo in front of it)."""
+    return _saved_or_built(svc, state, name, build)
 
 
 def test_only_the_same_inputs_read_a_saved_figure(tmp_path, monkeypatch):
@@ -68,35 +75,35 @@ def test_only_the_same_inputs_read_a_saved_figure(tmp_path, monkeypatch):
         return _figure(list(y))
 
     svc, state = _stub(tmp_path), make_state(None, est_case=1)
-    figure, caption = saved_figures.load_or_build(svc, state, "coherence", build)
-    again = saved_figures.load_or_build(svc, state, "coherence", build)
+    figure, caption = load_or_build(svc, state, "coherence", build)
+    again = load_or_build(svc, state, "coherence", build)
     assert len(calls) == 1 and again[1] == caption
     assert again[0] == json.loads(to_json_plotly(figure))  # the drawn JSON, as the page receives it
     others = [(svc, make_state(None, est_case=2), "coherence"), (svc, state, "error-histograms"),
               (_stub(tmp_path, keys=(["c" * 40], ["b" * 40])), state, "coherence"),
               (_stub(tmp_path, keys=(["a" * 40], ["d" * 40])), state, "coherence")]
     for k, (s, st, name) in enumerate(others):
-        saved_figures.load_or_build(s, st, name, build)
+        load_or_build(s, st, name, build)
         assert len(calls) == 2 + k, (k, name)
     monkeypatch.setattr(saved_figures, "sources_digest", lambda: "other code")
-    saved_figures.load_or_build(svc, state, "coherence", build)
+    load_or_build(svc, state, "coherence", build)
     assert len(calls) == 6
 
 
 def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tmp_path, caplog):
     svc, state = _stub(tmp_path), make_state(None)
-    saved_figures.load_or_build(svc, state, "coherence", lambda: _figure([1.0]))
+    load_or_build(svc, state, "coherence", lambda: _figure([1.0]))
     (path,) = (tmp_path / "figures").glob("*.json")
     path.write_text('{"format": 1, "caption": "x", "fig')
-    figure, _ = saved_figures.load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
+    figure, _ = load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
     assert "unusable" in _logged(caplog) and isinstance(figure, go.Figure)
     assert json.loads(path.read_text())["figure"]["data"][0]["y"]  # written again, whole
     path.unlink()
     with pytest.raises(ZeroDivisionError):
-        saved_figures.load_or_build(svc, state, "coherence", lambda: 1 / 0)
+        load_or_build(svc, state, "coherence", lambda: 1 / 0)
     assert not path.exists()
     read_only = _stub(tmp_path / "ro", writable=False)
-    assert saved_figures.load_or_build(read_only, state, "coherence", lambda: _figure([1.0]))[1] == "caption [1.0]"
+    assert load_or_build(read_only, state, "coherence", lambda: _figure([1.0]))[1] == "caption [1.0]"
     assert not (tmp_path / "ro").exists()
 
 

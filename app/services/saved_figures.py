@@ -28,12 +28,11 @@ import hashlib
 import json
 import logging
 import os
-from collections.abc import Callable
 from pathlib import Path
 
 from tlac_core.paths import least_recent, write_atomically
 
-__all__ = ["load_or_build", "figure_key", "sources_digest", "FORMAT", "MAX_FILES"]
+__all__ = ["load", "save", "figure_key", "sources_digest", "FORMAT", "MAX_FILES"]
 
 log = logging.getLogger("tlac.app")
 
@@ -82,28 +81,25 @@ def _load(path: Path) -> tuple | None:
     return figure, caption
 
 
-def _save(directory: Path, path: Path, figure, caption) -> None:
-    from plotly.io.json import to_json_plotly
+def _path(svc, key: str) -> Path:
+    return Path(svc.store_root) / "figures" / f"{key}.json"
 
-    text = f'{{"format": {FORMAT}, "caption": {json.dumps(caption)}, "figure": {to_json_plotly(figure)}}}'
+
+def load(svc, key: str) -> tuple | None:
+    """(figure as a JSON dict, caption) saved under ``key``, or None (none, or unusable)."""
+    return _load(_path(svc, key))
+
+
+def save(svc, key: str, figure_json: str, caption: str) -> None:
+    """Keep the drawn figure (its plotly JSON) and caption under ``key`` when the store is
+    writable; a write that fails is logged, the page shows the figure all the same."""
+    if not svc.writable:
+        return
+    path = _path(svc, key)
+    text = f'{{"format": {FORMAT}, "caption": {json.dumps(caption)}, "figure": {figure_json}}}'
     try:
         write_atomically(path, lambda fh: fh.write(text.encode()))
-        for old in least_recent(directory, "*.json", MAX_FILES):
+        for old in least_recent(path.parent, "*.json", MAX_FILES):
             old.unlink(missing_ok=True)
-    except OSError as exc:  # a read-only or full store: the figure is shown all the same
+    except OSError as exc:  # a read-only or full store
         log.warning("could not save figure %s (%s)", path.name, exc)
-
-
-def load_or_build(svc, state, name: str, build: Callable[[], tuple]) -> tuple:
-    """(figure, caption) of figure ``name`` as drawn: the saved one when there is one for these
-    inputs (the figure as a JSON dict), else ``build()``'s (saved when the store is writable).
-    ``build`` raising is passed on, nothing saved."""
-    directory = Path(svc.store_root) / "figures"
-    path = directory / f"{figure_key(svc, state, name)}.json"
-    hit = _load(path)
-    if hit is not None:
-        return hit
-    figure, caption = build()
-    if svc.writable:
-        _save(directory, path, figure, caption)
-    return figure, caption
