@@ -67,15 +67,14 @@ class TlacSetup(Setup):
         """The stages of a batch mixing parameter sets: case ``i`` gets the supervisor parameters,
         thresholds and cut-off of ``setups[i]`` (per-case arrays inside the supervisor stage)."""
         self._check_batch(cases, setups)
-        return self._stages(model, [s.tlac for s in setups], [s.thresholds for s in setups],
-                            [s.cutoff for s in setups], cache_dir)
+        return self._stages(model, *_per_case(setups), cache_dir)
 
     def supervisor_stage(self, setups: list[Setup] | None = None) -> Stage:
         """The supervisor of a batch (with ``setups``, case ``i`` gets the parameters, thresholds and
         cut-off of ``setups[i]``), compiled or the Python reference (``compiled_stages``)."""
         if setups is None:
             return self._supervisor(self.tlac, self.thresholds, self.cutoff)
-        return self._supervisor([s.tlac for s in setups], [s.thresholds for s in setups], [s.cutoff for s in setups])
+        return self._supervisor(*_per_case(setups))
 
     def _supervisor(self, params, thresholds, cutoff) -> Stage:
         if self.compiled_stages:
@@ -93,3 +92,8 @@ class TlacSetup(Setup):
         d.update(tlac=to_dict(self.tlac, edge=False), thresholds=to_dict(self.thresholds, edge=False),
                  cutoff=self.cutoff)
         return d
+
+
+def _per_case(setups: list[Setup]) -> tuple[list, list, list]:
+    """The supervisor's parameters, thresholds and cut-off of each case of a mixed batch."""
+    return [s.tlac for s in setups], [s.thresholds for s in setups], [s.cutoff for s in setups]
