@@ -60,7 +60,8 @@ def figure_key(svc, state, name: str) -> str:
     """The digest that names figure ``name`` of ``state`` on ``svc``'s baseline runs."""
     baseline, threshold = svc.baseline_inputs()
     text = json.dumps([FORMAT, sources_digest(), name, repr(state), baseline, threshold, list(svc.init_args[1:]),
-                       svc.case_set_description(), svc.threshold_note(state.thresholds)])
+                       svc.case_set_description(), svc.threshold_note(state.thresholds)],
+                      default=repr)  # a threshold set given as a CaseSet, not a name
     return hashlib.sha256(text.encode()).hexdigest()[:40]
 
 

@@ -85,6 +85,9 @@ def test_only_the_same_inputs_read_a_saved_figure(tmp_path, monkeypatch):
     for k, (s, st, name) in enumerate(others):
         load_or_build(s, st, name, build)
         assert len(calls) == 2 + k, (k, name)
+    as_object = _stub(tmp_path)
+    as_object.init_args = ("cache", "reference", SimpleNamespace(name="threshold set"), 200)  # a CaseSet, say
+    assert saved_figures.figure_key(as_object, state, "coherence") != saved_figures.figure_key(svc, state, "coherence")
     monkeypatch.setattr(saved_figures, "sources_digest", lambda: "other code")
     load_or_build(svc, state, "coherence", build)
     assert len(calls) == 6
