@@ -1,6 +1,7 @@
 """The page's plotly.js (assets/vendor/plotly-tlac.min.js, built by assets/vendor/build-plotly.sh):
-the plotly.js version the installed plotly package writes figures for, and every trace type the
-app's figures use. (That the page draws every trace with it: tests/app/test_browser.py.)"""
+the plotly.js version the installed plotly package writes figures for, every trace type the app's
+figures use, and V8's compile hint on its first line. (That the page draws every trace with it:
+tests/app/test_browser.py.)"""
 
 from __future__ import annotations
 
@@ -14,10 +15,13 @@ from plotly.offline import get_plotlyjs_version
 ROOT = Path(__file__).resolve().parents[2]
 BUNDLE = ROOT / "assets" / "vendor" / "plotly-tlac.min.js"
 REBUILD = "rebuild it: assets/vendor/build-plotly.sh"
+#: V8's explicit compile hint: every function compiled while the script streams in, off the main
+#: thread (measured: the page's main thread 0.2-0.3 s shorter to the first tab)
+COMPILE_HINT = "//# allFunctionsCalledOnLoad"
 
 
 def _banner() -> tuple[str, set[str]]:
-    head = BUNDLE.read_text(encoding="utf-8")[:400]
+    head = BUNDLE.read_text(encoding="utf-8")[:400].removeprefix(COMPILE_HINT + "\n")
     m = re.match(r"/\* plotly\.js v(\S+), traces: ([a-z0-9 ]+) \(", head)
     assert m, f"{BUNDLE.name} has no build banner; {REBUILD}"
     return m.group(1), set(m.group(2).split())
@@ -54,3 +58,10 @@ def test_the_scan_sees_a_trace_type_outside_the_bundle(tmp_path):
     figure = tmp_path / "figure.py"
     figure.write_text("fig.add_trace(go.Histogram(x=x))\nfig = go.Figure(go.Scatter(y=y))\n")
     assert trace_types_in([figure]) == {"histogram", "scatter"}
+
+
+def test_the_bundle_starts_with_the_compile_hint():
+    # V8 reads the magic comment only at the top of the script; an edit or a build that puts anything
+    # before it (a banner, a licence) leaves every function compiled lazily on the main thread again
+    first = BUNDLE.read_text(encoding="utf-8").split("\n", 1)[0]
+    assert first == COMPILE_HINT, f"{BUNDLE.name} starts with {first[:60]!r}, not {COMPILE_HINT!r}; {REBUILD}"
