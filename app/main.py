@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import logging
 import re
+import sys
 import uuid
 from pathlib import Path
 
+import dash.dash
 import flask
 from dash import Dash
 
@@ -55,9 +57,34 @@ class TlacDash(Dash):
     the browsers the app is for, and evaluating them took about 0.1 s of the page's main
     thread before the first view (tests/app/test_browser.py checks the page without it)."""
 
+    def __init__(self, *args, **kwargs):
+        # Dash.__init__ names its calling module with dash._utils.get_caller_name, whose
+        # inspect.stack() resolves the source file of every loaded module (about 1,300) for the
+        # frames' context lines: 60-120 ms of each start, before the server can answer.
+        # _caller_name gives the same name from the frames alone.
+        dash.dash.get_caller_name = _caller_name
+        try:
+            super().__init__(*args, **kwargs)
+        finally:
+            dash.dash.get_caller_name = _dash_caller_name
+
     def interpolate_index(self, **kwargs):  # Dash's documented hook for the index page
         kwargs["scripts"] = _POLYFILL_TAG.sub("", kwargs.get("scripts", ""), count=1)
         return super().interpolate_index(**kwargs)
+
+
+_dash_caller_name = dash.dash.get_caller_name
+
+
+def _caller_name() -> str:
+    """dash._utils.get_caller_name's answer (the ``__name__`` of the innermost module-level frame
+    on the stack) without inspect.stack()."""
+    frame = sys._getframe(1)
+    while frame is not None:
+        if frame.f_code.co_name == "<module>":
+            return frame.f_locals.get("__name__", "__main__")
+        frame = frame.f_back
+    return "__main__"
 
 
 def content_security_policy(script_hashes) -> str:
