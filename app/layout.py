@@ -80,9 +80,10 @@ CASE_TABS = ("estimation", "closed-loop", "compare")
 
 def shell(actx, settle: bool = True) -> html.Div:
     """The page. ``settle``: come with the default set's replay preview, and start the case pickers
-    on its top case with the first tab's figures drawn for it (computed here, or waited for while
-    the warm-up computes them), so that the first view waits for no callback; without, with
-    placeholders and the pickers on the first case."""
+    on its top case with the first tab's figures drawn for it (computed here, waited for while the
+    warm-up computes them, or read from an earlier start's: app.views.common.first_value), so
+    that the first view waits for no callback; without, with placeholders and the pickers on the
+    first case."""
     svc = actx.svc
     missing, total = svc.baseline_status()
     ready = missing == 0

@@ -1,25 +1,26 @@
-"""The baseline-only figures as the page draws them, kept on disk from one start to the next.
+"""The page's first view as it was drawn, kept on disk from one start to the next.
 
-The page comes with its first view drawn (the replay preview and the first tab), and a start of
-``tlac app`` built those figures again each time: 0.2 s of the server's start-up, spent while
-the page waited for its layout. A figure of :data:`~app.views.common.BASELINE_ONLY` depends on
-the baseline runs, the page state and the code only, so its drawn form (the figure JSON the page
-receives, before the colour scheme, and its caption) is saved under ``<store root>/figures/``,
-named by a digest of:
+The page comes with its first view drawn (the replay preview with its KPIs, and the first tab),
+and a start of ``tlac app`` computed it again each time: the figures took 0.2 s of the server's
+start-up, and the KPIs and the pickers' top case waited on the replay preview (0.3 s alone, up
+to 1 s beside the page's own loading), while the page waited for its layout. These depend on the
+baseline runs, the page state and the code only (the figures of
+:data:`~app.views.common.BASELINE_ONLY`), so each one's JSON value (a figure as the page receives
+it, before the colour scheme, with its caption; the KPIs' numbers; the top case) is saved under
+``<store root>/figures/``, named by a digest of:
 
 - the store keys of the evaluated baseline runs and of the threshold set's (an entry's content
   is fixed by its key), the services' case sets and bootstrap size, the case set's description
   and its threshold note;
-- the figure's name and the whole page state (:class:`~app.views.common.ViewState`);
+- the value's name and the whole page state (:class:`~app.views.common.ViewState`);
 - the bytes of every file of the ``app`` and ``tlac_core`` packages, and the versions of the
   libraries that shape the numbers and the JSON (numpy, pandas, plotly).
 
-Anything else reads as a miss and the figure is built (and saved). A figure whose build fails
-is not saved (its placeholder says why on the page). Nothing from a client names a file: the
-name is the digest. The files are JSON (nothing unpickled); at most :data:`MAX_FILES` are kept,
-the least recently used removed first.
+Anything else reads as a miss and the value is computed (and saved). A value whose computation
+fails is not saved (the page says why). Nothing from a client names a file: the name is the
+digest. The files are JSON (nothing unpickled); at most :data:`MAX_FILES` are kept, the least
+recently used removed first.
 """
-
 from __future__ import annotations
 
 import contextlib
@@ -36,8 +37,8 @@ __all__ = ["load", "save", "figure_key", "sources_digest", "FORMAT", "MAX_FILES"
 
 log = logging.getLogger("tlac.app")
 
-FORMAT = 1
-MAX_FILES = 64  #: about 0.35 MB each for the first view's four figures
+FORMAT = 2  # 2: any JSON value (the KPIs and the top case beside the figures)
+MAX_FILES = 64  #: about 0.35 MB for each first view: four figures, its KPIs and top case
 _PACKAGES = [Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "tlac_core"]
 
 
@@ -57,7 +58,8 @@ def sources_digest() -> str:
 
 
 def figure_key(svc, state, name: str) -> str:
-    """The digest that names figure ``name`` of ``state`` on ``svc``'s baseline runs."""
+    """The digest that names value ``name`` (a figure's, the KPIs...) of ``state`` on ``svc``'s
+    baseline runs."""
     baseline, threshold = svc.baseline_inputs()
     text = json.dumps([FORMAT, sources_digest(), name, repr(state), baseline, threshold, list(svc.init_args[1:]),
                        svc.case_set_description(), svc.threshold_note(state.thresholds)],
@@ -65,42 +67,38 @@ def figure_key(svc, state, name: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:40]
 
 
-def _load(path: Path) -> tuple | None:
-    try:
-        with open(path, "rb") as f:
-            saved = json.loads(f.read())
-        if saved.get("format") != FORMAT or not isinstance(saved.get("figure"), dict):
-            raise ValueError("another format")
-        figure, caption = saved["figure"], saved["caption"]
-    except FileNotFoundError:
-        return None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        log.warning("saved figure %s unusable (%s); building it", path.name, exc)
-        return None
-    with contextlib.suppress(OSError):
-        os.utime(path)  # recently used: pruned last
-    return figure, caption
-
-
 def _path(svc, key: str) -> Path:
     return Path(svc.store_root) / "figures" / f"{key}.json"
 
 
-def load(svc, key: str) -> tuple | None:
-    """(figure as a JSON dict, caption) saved under ``key``, or None (none, or unusable)."""
-    return _load(_path(svc, key))
+def load(svc, key: str):
+    """The JSON value saved under ``key``, or None (none, or unusable)."""
+    path = _path(svc, key)
+    try:
+        with open(path, "rb") as f:
+            saved = json.loads(f.read())
+        if not isinstance(saved, dict) or saved.get("format") != FORMAT or "value" not in saved:
+            raise ValueError("another format")
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        log.warning("saved first-view value %s unusable (%s); building it", path.name, exc)
+        return None
+    with contextlib.suppress(OSError):
+        os.utime(path)  # recently used: pruned last
+    return saved["value"]
 
 
-def save(svc, key: str, figure_json: str, caption: str) -> None:
-    """Keep the drawn figure (its plotly JSON) and caption under ``key`` when the store is
-    writable; a write that fails is logged, the page shows the figure all the same."""
+def save(svc, key: str, value_json: str) -> None:
+    """Keep a value (its JSON text) under ``key`` when the store is writable; a write that fails
+    is logged, the page shows the value all the same."""
     if not svc.writable:
         return
     path = _path(svc, key)
-    text = f'{{"format": {FORMAT}, "caption": {json.dumps(caption)}, "figure": {figure_json}}}'
+    text = f'{{"format": {FORMAT}, "value": {value_json}}}'
     try:
         write_atomically(path, lambda fh: fh.write(text.encode()))
         for old in least_recent(path.parent, "*.json", MAX_FILES):
             old.unlink(missing_ok=True)
     except OSError as exc:  # a read-only or full store
-        log.warning("could not save figure %s (%s)", path.name, exc)
+        log.warning("could not save first-view value %s (%s)", path.name, exc)

@@ -68,8 +68,8 @@ def prebuild_first_view(svc, views=("preview", "estimation")) -> None:
     from app.views.case_picker import default_case
     from app.views.common import first_view, make_state, memoised
 
-    state = make_state(None, est_case=default_case(svc) if "estimation" in views else None)
-    for view in views:
+    for view in views:  # the preview's state has no case (its figure is of the whole set)
+        state = make_state(None, est_case=default_case(svc) if view == "estimation" else None)
         for name, thunk in memoised(svc, state, figure_builders()[view](svc, state)).items():
             first_view(svc, state, name, thunk)
 

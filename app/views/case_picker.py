@@ -19,7 +19,7 @@ from app import ids
 from app.ids import FIRST_TAB, Ids
 from app.services import BaselineMissing, ConfigError, StoreError
 from app.services.case_ranking import LOADS, RANKINGS, case_table, rank_cases, ranking_basis, top_case
-from app.views.common import make_state
+from app.views.common import first_value, make_state
 
 __all__ = ["layout", "initial_case", "default_case", "ranking_view", "default_cases", "jump_to", "register", "PICKERS"]
 
@@ -29,11 +29,12 @@ PICKERS = {"cl": Ids.CL_CASE, "est": Ids.EST_CASE}
 
 def initial_case(svc) -> int | None:
     """The case the pickers start on: the top case of the default parameters (computed here, or
-    waited for while the warm-up computes it), None before the baseline runs exist (the
+    waited for while the warm-up computes it, or read from an earlier start's), None before the baseline runs exist (the
     default-case callback sets the pickers once they do)."""
     state = make_state(None)
     try:
-        return top_case(svc, state.params, state.thresholds)
+        return first_value(svc, state, "top-case", lambda: top_case(svc, state.params, state.thresholds),
+                           lambda v: isinstance(v, int))
     except (BaselineMissing, ConfigError, StoreError):
         return None
 

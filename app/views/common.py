@@ -40,7 +40,7 @@ from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
            "modebar_config", "memoised", "set_name", "drawn", "drawn_figure", "FORMAT_TITLES",
-           "BASELINE_ONLY", "first_view"]
+           "BASELINE_ONLY", "first_view", "first_value"]
 
 log = logging.getLogger("tlac.app")
 
@@ -195,29 +195,52 @@ def drawn(name: str, fd: FigureData) -> tuple:
     return figure, (fd.caption if figure is fd.figure else f"{fd.caption} {SCREEN_NOTE}")
 
 
-#: (services, figure, state) -> (figure, caption) of the page's first view, as drawn
+#: (services, name, state) -> a value of the page's first view: a figure as drawn, the KPIs...
 _FIRST_VIEW = Memo(16)
+
+
+def first_value(svc, state: ViewState, name: str, compute: Callable[[], Any], valid: Callable[[Any], bool]) -> Any:
+    """Value ``name`` of the page's first view for ``state``, which depends on the baseline runs,
+    the state and the code only: saved on disk by an earlier start for the same inputs
+    (app.services.saved_figures) when ``valid``, else ``compute()`` (a JSON value) and saved;
+    kept in memory once shown. A computation that raises is neither kept nor saved."""
+    return _FIRST_VIEW.get((id(svc), name, state), lambda: _saved_or_computed(svc, state, name, compute, valid))
+
+
+def _saved_or_computed(svc, state: ViewState, name: str, compute: Callable[[], Any], valid) -> Any:
+    key = saved_figures.figure_key(svc, state, name)
+    saved = saved_figures.load(svc, key)
+    if saved is not None and valid(saved):
+        return saved
+    value = compute()
+    saved_figures.save(svc, key, to_json_plotly(value))
+    return value
 
 
 def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
     """(figure, caption) of the :data:`BASELINE_ONLY` figure ``name`` as the page's first view
-    shows it: saved on disk by an earlier start when it was drawn for the same inputs
-    (app.services.saved_figures), else built, drawn and saved; kept in memory once shown. A failed
-    build gives :func:`guarded`'s placeholder, neither kept nor saved."""
+    shows it (:func:`first_value`: from disk, else built and drawn). A failed build gives
+    :func:`guarded`'s placeholder, neither kept nor saved."""
     try:
-        return _FIRST_VIEW.get((id(svc), name, state), lambda: _saved_or_built(svc, state, name, thunk))
+        value = first_value(svc, state, name, lambda: _drawn_value(name, thunk()), _is_drawn)
     except Exception:  # guarded says why on the page (and logs a bug)
         return drawn(name, guarded(thunk))
+    return value["figure"], value["caption"]
 
 
 def _saved_or_built(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
-    key = saved_figures.figure_key(svc, state, name)
-    saved = saved_figures.load(svc, key)
-    if saved is not None:
-        return saved
-    figure, caption = drawn(name, thunk())
-    saved_figures.save(svc, key, to_json_plotly(figure), caption)
-    return figure, caption
+    """:func:`first_view` without the memory in front of the disk (the tests' way in)."""
+    value = _saved_or_computed(svc, state, name, lambda: _drawn_value(name, thunk()), _is_drawn)
+    return value["figure"], value["caption"]
+
+
+def _drawn_value(name: str, fd: FigureData) -> dict:
+    figure, caption = drawn(name, fd)
+    return {"figure": figure, "caption": caption}
+
+
+def _is_drawn(value) -> bool:
+    return isinstance(value, dict) and isinstance(value.get("figure"), dict) and isinstance(value.get("caption"), str)
 
 
 def render(thunks: Mapping[str, Callable[[], FigureData]], names: Sequence[str], digest: str,

@@ -4,6 +4,7 @@ curves) before any closed-loop run; and whether the closed-loop runs of the set 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 from dash import ALL, Input, Output, State, html, no_update
@@ -13,11 +14,20 @@ from app import ids
 from app.figures import replay_summary
 from app.ids import Ids
 from app.services import BaselineMissing, ConfigError, StoreError
-from app.views.common import ViewState, figure_card, figure_outputs, make_state, memoised, render, set_name
+from app.views.common import (
+    ViewState,
+    figure_card,
+    figure_outputs,
+    first_value,
+    make_state,
+    memoised,
+    render,
+    set_name,
+)
 from app.views.panel import panel_check, params_store
 
-__all__ = ["layout", "figures", "kpis", "update_preview", "preview_from_panel", "closed_loop_status", "register",
-           "FIGURES"]
+__all__ = ["layout", "figures", "kpis", "kpi_summary", "update_preview", "preview_from_panel", "closed_loop_status",
+           "register", "FIGURES"]
 
 FIGURES = ("replay-summary",)
 
@@ -66,15 +76,28 @@ def figures(svc, state: ViewState) -> dict:
     return {"replay-summary": summary}
 
 
+def kpi_summary(svc, state: ViewState) -> dict:
+    """What the KPI boxes show of the preview of ``state``: its numbers (None where not finite,
+    as a saved copy reads them) and how the cut-off was set; the replay's own time left out."""
+    pv = svc.preview(state.params, state.thresholds)
+    numbers = {k: (float(v) if v is not None and math.isfinite(v) else None) for k, v in pv.summary.items()
+               if k != "replay_s"}
+    return {**numbers, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
+
+
+def _is_summary(value) -> bool:
+    return isinstance(value, dict) and isinstance(value.get("cutoff_note"), str)
+
+
 def update_preview(svc, params_data, baseline_state, first: bool = False) -> list:
     """[KPI boxes, replay-summary figure, caption, config]; ``first``: for the page's first view
-    (its figure may come from disk, app.views.common.first_view)."""
+    (its KPIs and figure may come from disk, app.views.common.first_value)."""
     if not (baseline_state or {}).get("ready"):
         raise PreventUpdate
     state = make_state(params_data)
     try:
-        pv = svc.preview(state.params, state.thresholds)
-        summary = {**pv.summary, "cutoff_note": "auto: coherence falls to 0.5" if pv.cutoff_auto else "set by hand"}
+        summary = (first_value(svc, state, "preview-kpis", lambda: kpi_summary(svc, state), _is_summary) if first
+                   else kpi_summary(svc, state))
     except (BaselineMissing, ConfigError, StoreError):
         summary = None
     return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, set_name(svc, state),

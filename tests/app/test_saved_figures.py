@@ -1,6 +1,6 @@
-"""The first view's figures saved on disk (app.services.saved_figures, read and written by
-app.views.common.first_view): a later start draws them from disk as a build draws them, and only
-for the same inputs."""
+"""The first view's figures, KPIs and top case saved on disk (app.services.saved_figures, read
+and written by app.views.common.first_value): a later start shows them from disk as a build
+shows them, and only for the same inputs."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from plotly.io.json import to_json_plotly
 
 from app import ids, layout
 from app.figures.common import FigureData
+from app.ids import Ids
 from app.services import Services, saved_figures
 from app.views import AppContext, estimation, prebuild_first_view, preview
 from app.views.common import _saved_or_built, first_view, make_state
@@ -34,22 +35,29 @@ def _fail(*_a, **_k):
     raise AssertionError("a figure was built")
 
 
-def test_a_later_start_draws_the_first_view_from_disk_as_a_build_draws_it(env, fresh_store, actx, monkeypatch):
+def test_a_later_start_draws_the_first_view_from_disk_as_a_build_draws_it(env, fresh_store, actx, monkeypatch,
+                                                                          caplog):
     first_svc = _services(env, fresh_store)  # kept alive: the memos are per services object (id)
     built = layout.shell(_context(actx, first_svc))  # builds, draws, saves
-    assert len(list((fresh_store / "figures").glob("*.json"))) == len(FIRST_VIEW)
+    assert len(list((fresh_store / "figures").glob("*.json"))) == len(FIRST_VIEW) + 2  # + the KPIs, the top case
     for name in ("replay_summary",):
         monkeypatch.setattr(preview, name, _fail)
     for name in ("estimation_timeseries", "coherence_figure", "error_histograms"):
         monkeypatch.setattr(estimation, name, _fail)
     later = _services(env, fresh_store)  # as another process's services: nothing in memory
     assert later is not first_svc
-    prebuild_first_view(later)  # the warm-up: reads them
+    monkeypatch.setattr(later, "preview", _fail)  # the KPIs and the pickers' top case come from disk too
+    prebuild_first_view(later)  # the warm-up: reads them (nothing built: a build would fail, and log)
+    assert "failed" not in _logged(caplog)
     page, first = _components(layout.shell(_context(actx, later))), _components(built)
     for name in FIRST_VIEW:
         figure = page[ids.graph(name)]["figure"]
         assert figure["data"] and figure == first[ids.graph(name)]["figure"], name
         assert page[ids.caption(name)]["children"] == first[ids.caption(name)]["children"], name
+    kpis = [f"kpi-{k}" for k in ("derated-ntm", "derated-etm", "energy-ntm", "energy-etm")]
+    assert all("%" in page[k]["children"] for k in kpis) and "Hz" in page["kpi-cutoff"]["children"]
+    for k in (*kpis, "kpi-cutoff", Ids.EST_CASE, Ids.CL_CASE, Ids.CASE_AUTO):
+        assert page[k] == first[k], k
 
 
 def _stub(root: Path, writable: bool = True, keys=(["a" * 40], ["b" * 40])) -> SimpleNamespace:
@@ -100,7 +108,7 @@ def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tm
     path.write_text('{"format": 1, "caption": "x", "fig')
     figure, _ = load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
     assert "unusable" in _logged(caplog) and isinstance(figure, go.Figure)
-    assert json.loads(path.read_text())["figure"]["data"][0]["y"]  # written again, whole
+    assert json.loads(path.read_text())["value"]["figure"]["data"][0]["y"]  # written again, whole
     path.unlink()
     with pytest.raises(ZeroDivisionError):
         load_or_build(svc, state, "coherence", lambda: 1 / 0)
