@@ -10,7 +10,9 @@
 #   - wetb (DTU's HAWC2/gtsdf readers, the oracle of tlac_core/io) the same way, without its ~38
 #     dependencies (matplotlib, tables, paramiko...): its readers need only numpy, h5py, xarray, tqdm.
 #     GPL-3.0: a test-time oracle only, never imported by tlac_core (about 2 s and 44 MB)
-# Extra arguments go to pytest (e.g. ./test.sh -k wind). Exit code 5 (no test ran) is a failure.
+# The tests run in one pytest-xdist worker per core, a test file's tests in the same worker (its
+# module fixtures built once). Extra arguments go to pytest (e.g. ./test.sh -k wind; -n 0 runs them
+# in this process, as -s and --pdb need). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -37,7 +39,7 @@ fi
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback
 set +e
-.venv/bin/python -m pytest -p no:cacheprovider "$@"
+.venv/bin/python -m pytest -p no:cacheprovider -n auto --dist loadfile "$@"
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then echo "test.sh: no tests ran" >&2; exit 1; fi
