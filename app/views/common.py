@@ -40,7 +40,7 @@ from app.views.color_scheme import request_scheme
 
 __all__ = ["ViewState", "make_state", "figure_card", "figure_outputs", "render", "guarded", "display",
            "modebar_config", "memoised", "set_name", "drawn", "drawn_figure", "FORMAT_TITLES",
-           "BASELINE_ONLY", "first_view", "first_value"]
+           "BASELINE_ONLY", "first_view", "first_value", "first_set_name"]
 
 log = logging.getLogger("tlac.app")
 
@@ -215,6 +215,17 @@ def _saved_or_computed(svc, state: ViewState, name: str, compute: Callable[[], A
     value = compute()
     saved_figures.save(svc, key, to_json_plotly(value))
     return value
+
+
+def first_set_name(svc, state: ViewState) -> str:
+    """:func:`set_name` for the page's first view (:func:`first_value`: from disk after a start
+    that computed it; the setup digest needs the thresholds and the cut-off, the warm-up's
+    heaviest step)."""
+    try:
+        return first_value(svc, state, "set-name", lambda: svc.setup_digest(state.params, state.thresholds),
+                           lambda v: isinstance(v, str))
+    except (BaselineMissing, ConfigError, StoreError):
+        return state.digest
 
 
 def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:

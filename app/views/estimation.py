@@ -7,7 +7,16 @@ from dash import Input, State, dcc, html
 
 from app.figures import coherence_figure, error_histograms, estimation_timeseries
 from app.ids import FIRST_TAB, VIEWS, Ids
-from app.views.common import ViewState, display, figure_card, figure_outputs, make_state, memoised, render, set_name
+from app.views.common import (
+    ViewState,
+    display,
+    figure_card,
+    figure_outputs,
+    first_set_name,
+    make_state,
+    memoised,
+    render,
+)
 
 __all__ = ["layout", "figures", "update", "register", "case_picker"]
 
@@ -29,7 +38,7 @@ def layout(svc, case: int | None = None) -> html.Div:
     drawn = {}
     if case is not None and VIEW == FIRST_TAB:
         state = make_state(None, est_case=case)
-        out = render(memoised(svc, state, figures(svc, state)), VIEWS[VIEW], set_name(svc, state), (svc, state))
+        out = render(memoised(svc, state, figures(svc, state)), VIEWS[VIEW], first_set_name(svc, state), (svc, state))
         drawn = {name: out[3 * k: 3 * k + 3] for k, name in enumerate(VIEWS[VIEW])}
     cards = {name: figure_card(name, title, drawn=drawn.get(name)) for name, title in TITLES.items()}
     return html.Div(className="view", children=[

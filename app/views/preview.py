@@ -18,6 +18,7 @@ from app.views.common import (
     ViewState,
     figure_card,
     figure_outputs,
+    first_set_name,
     first_value,
     make_state,
     memoised,
@@ -100,7 +101,8 @@ def update_preview(svc, params_data, baseline_state, first: bool = False) -> lis
                    else kpi_summary(svc, state))
     except (BaselineMissing, ConfigError, StoreError):
         summary = None
-    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, set_name(svc, state),
+    name = first_set_name(svc, state) if first else set_name(svc, state)
+    return [kpis(summary), *render(memoised(svc, state, figures(svc, state)), FIGURES, name,
                                    (svc, state) if first else None)]
 
 

@@ -39,14 +39,15 @@ def test_a_later_start_draws_the_first_view_from_disk_as_a_build_draws_it(env, f
                                                                           caplog):
     first_svc = _services(env, fresh_store)  # kept alive: the memos are per services object (id)
     built = layout.shell(_context(actx, first_svc))  # builds, draws, saves
-    assert len(list((fresh_store / "figures").glob("*.json"))) == len(FIRST_VIEW) + 2  # + the KPIs, the top case
+    assert len(list((fresh_store / "figures").glob("*.json"))) == len(FIRST_VIEW) + 4  # + KPIs, top case, 2 names
     for name in ("replay_summary",):
         monkeypatch.setattr(preview, name, _fail)
     for name in ("estimation_timeseries", "coherence_figure", "error_histograms"):
         monkeypatch.setattr(estimation, name, _fail)
     later = _services(env, fresh_store)  # as another process's services: nothing in memory
     assert later is not first_svc
-    monkeypatch.setattr(later, "preview", _fail)  # the KPIs and the pickers' top case come from disk too
+    for name in ("preview", "setup_digest"):  # the KPIs, the pickers' top case, the set's name: from disk too
+        monkeypatch.setattr(later, name, _fail)
     prebuild_first_view(later)  # the warm-up: reads them (nothing built: a build would fail, and log)
     assert "failed" not in _logged(caplog)
     page, first = _components(layout.shell(_context(actx, later))), _components(built)
@@ -54,6 +55,7 @@ def test_a_later_start_draws_the_first_view_from_disk_as_a_build_draws_it(env, f
         figure = page[ids.graph(name)]["figure"]
         assert figure["data"] and figure == first[ids.graph(name)]["figure"], name
         assert page[ids.caption(name)]["children"] == first[ids.caption(name)]["children"], name
+        assert page[ids.graph(name)]["config"] == first[ids.graph(name)]["config"], name  # the file names
     kpis = [f"kpi-{k}" for k in ("derated-ntm", "derated-etm", "energy-ntm", "energy-etm")]
     assert all("%" in page[k]["children"] for k in kpis) and "Hz" in page["kpi-cutoff"]["children"]
     for k in (*kpis, "kpi-cutoff", Ids.EST_CASE, Ids.CL_CASE, Ids.CASE_AUTO):
