@@ -2,12 +2,13 @@
 
 The page comes with its first view drawn (the replay preview with its KPIs, and the first tab),
 and a start of ``tlac app`` computed it again each time: the figures took 0.2 s of the server's
-start-up, and the KPIs and the pickers' top case waited on the replay preview (0.3 s alone, up
-to 1 s beside the page's own loading), while the page waited for its layout. These depend on the
-baseline runs, the page state and the code only (the figures of
-:data:`~app.views.common.BASELINE_ONLY`), so each one's JSON value (a figure as the page receives
-it, before the colour scheme, with its caption; the KPIs' numbers; the top case) is saved under
-``<store root>/figures/``, named by a digest of:
+start-up, and the KPIs, the pickers' top case and the set's name (in the modebar's file names)
+waited on the warm-up's detector statistics and replay (0.3 s alone, up to 1 s beside the page's
+own loading), while the page waited for its layout. These depend on the baseline runs, the page
+state and the code only (the figures of :data:`~app.views.common.BASELINE_ONLY`), so each one's
+JSON value (a figure as the page receives it, before the colour scheme, with its caption; the
+KPIs' numbers; the top case; the name) is saved under ``<store root>/figures/``, named by a
+digest of:
 
 - the store keys of the evaluated baseline runs and of the threshold set's (an entry's content
   is fixed by its key), the services' case sets and bootstrap size, the case set's description
@@ -21,6 +22,7 @@ fails is not saved (the page says why). Nothing from a client names a file: the 
 digest. The files are JSON (nothing unpickled); at most :data:`MAX_FILES` are kept, the least
 recently used removed first.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -37,8 +39,9 @@ __all__ = ["load", "save", "figure_key", "sources_digest", "FORMAT", "MAX_FILES"
 
 log = logging.getLogger("tlac.app")
 
-FORMAT = 2  # 2: any JSON value (the KPIs and the top case beside the figures)
-MAX_FILES = 64  #: about 0.35 MB for each first view: four figures, its KPIs and top case
+FORMAT = 2  # 2: any JSON value (the KPIs, the top case and the set's name beside the figures)
+#: eight first views (four figures, the KPIs, the top case, two names: about 0.35 MB each view)
+MAX_FILES = 64
 _PACKAGES = [Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "tlac_core"]
 
 

@@ -28,9 +28,9 @@ PICKERS = {"cl": Ids.CL_CASE, "est": Ids.EST_CASE}
 
 
 def initial_case(svc) -> int | None:
-    """The case the pickers start on: the top case of the default parameters (computed here, or
-    waited for while the warm-up computes it, or read from an earlier start's), None before the baseline runs exist (the
-    default-case callback sets the pickers once they do)."""
+    """The case the pickers start on: the top case of the default parameters (computed here,
+    waited for while the warm-up computes it, or read from an earlier start's), None before the
+    baseline runs exist (the default-case callback sets the pickers once they do)."""
     state = make_state(None)
     try:
         return first_value(svc, state, "top-case", lambda: top_case(svc, state.params, state.thresholds),

@@ -92,7 +92,7 @@ def _is_summary(value) -> bool:
 
 def update_preview(svc, params_data, baseline_state, first: bool = False) -> list:
     """[KPI boxes, replay-summary figure, caption, config]; ``first``: for the page's first view
-    (its KPIs and figure may come from disk, app.views.common.first_value)."""
+    (its KPIs, figure and set name may come from disk, app.views.common.first_value)."""
     if not (baseline_state or {}).get("ready"):
         raise PreventUpdate
     state = make_state(params_data)
