@@ -7,10 +7,10 @@ Figures and targets:
   panel, the KPIs, the replay preview and the result strip drawn (the page answers every
   control from then on); ``first_tab_s`` until the first tab's figures are drawn too
   (coherence, error histograms and the estimation time series: 42,000 samples, drawn with 10,500
-  points at the screen's resolution); median, min and
-  max of four starts on a store that has the sets' snapshots and coherence and the first view's
-  saved figures (derived data that the first start after a store got new runs builds: that start
-  is printed on its own, as ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab
+  points at the screen's resolution); median, min and max of four starts on a store that has
+  the sets' snapshots and coherence and the saved first view (its figures, KPIs, top case and set
+  name: derived data that the first start after a store got new runs builds; that start is
+  printed on its own, as ``cold_start_s``). Target < 5 s; issue 13 asks for the first tab
   within 3 s. Beside them, the CPU each side has used by the first tab (both share the machine's
   cores): ``server_cpu_s``, the server process (user + system), and ``browser_main_s``, the page's
   main thread (Chromium's
