@@ -10,9 +10,11 @@
 #   - wetb (DTU's HAWC2/gtsdf readers, the oracle of tlac_core/io) the same way, without its ~38
 #     dependencies (matplotlib, tables, paramiko...): its readers need only numpy, h5py, xarray, tqdm.
 #     GPL-3.0: a test-time oracle only, never imported by tlac_core (about 2 s and 44 MB)
-# The tests run in one pytest-xdist worker per core, a test file's tests in the same worker (its
-# module fixtures built once). Extra arguments go to pytest (e.g. ./test.sh -k wind; -n 0 runs them
-# in this process, as -s and --pdb need). Exit code 5 (no test ran) is a failure.
+# The tests run in one pytest-xdist worker per core, as many as the free memory holds at 3 GiB each
+# (a worker with the app servers and process pools its tests start peaked at about 2.2 GB: 4.5 GB
+# for the two on a 2-core machine), a test file's tests in the same worker (its module fixtures
+# built once). Extra arguments go to pytest (e.g. ./test.sh -k wind; -n 0 runs them in this
+# process, as -s and --pdb need). Exit code 5 (no test ran) is a failure.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -38,8 +40,11 @@ fi
 
 export BROWSER_PATH=/usr/bin/chromium          # kaleido finds Debian's Chromium
 export CHOREO_PROXY_SERVER=http://127.0.0.1:9  # and keeps its requests on loopback
+workers=$(.venv/bin/python -c 'import os, psutil
+cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+print(max(1, min(cores, psutil.virtual_memory().available // (3 << 30))))')
 set +e
-.venv/bin/python -m pytest -p no:cacheprovider -n auto --dist loadfile "$@"
+.venv/bin/python -m pytest -p no:cacheprovider -n "$workers" --dist loadfile "$@"
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then echo "test.sh: no tests ran" >&2; exit 1; fi
