@@ -239,12 +239,6 @@ def first_view(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]
     return value["figure"], value["caption"]
 
 
-def _saved_or_built(svc, state: ViewState, name: str, thunk: Callable[[], FigureData]) -> tuple:
-    """:func:`first_view` without the memory in front of the disk (the tests' way in)."""
-    value = _saved_or_computed(svc, state, name, lambda: _drawn_value(name, thunk()), _is_drawn)
-    return value["figure"], value["caption"]
-
-
 def _drawn_value(name: str, fd: FigureData) -> dict:
     figure, caption = drawn(name, fd)
     return {"figure": figure, "caption": caption}

@@ -17,7 +17,7 @@ from app.figures.common import FigureData
 from app.ids import Ids
 from app.services import Services, saved_figures
 from app.views import AppContext, estimation, prebuild_first_view, preview
-from app.views.common import _saved_or_built, first_view, make_state
+from app.views.common import _drawn_value, _is_drawn, _saved_or_computed, first_view, make_state
 from tests.app.test_first_view import _components
 
 FIRST_VIEW = ("replay-summary", *ids.VIEWS[ids.FIRST_TAB])
@@ -73,8 +73,9 @@ def _figure(y) -> FigureData:
 
 
 def load_or_build(svc, state, name, build):
-    """The first view's disk path for one figure (no memo in front of it)."""
-    return _saved_or_built(svc, state, name, build)
+    """first_view's disk path for one figure, without the memory in front of it."""
+    value = _saved_or_computed(svc, state, name, lambda: _drawn_value(name, build()), _is_drawn)
+    return value["figure"], value["caption"]
 
 
 def test_only_the_same_inputs_read_a_saved_figure(tmp_path, monkeypatch):
@@ -111,6 +112,9 @@ def test_a_damaged_file_is_built_again_and_nothing_is_saved_of_a_failed_build(tm
     figure, _ = load_or_build(svc, state, "coherence", lambda: _figure([3.0]))
     assert "unusable" in _logged(caplog) and isinstance(figure, go.Figure)
     assert json.loads(path.read_text())["value"]["figure"]["data"][0]["y"]  # written again, whole
+    path.write_text('{"format": 2, "value": {"figure": "not a figure"}}')  # readable, but not a drawn figure
+    figure, caption = load_or_build(svc, state, "coherence", lambda: _figure([4.0]))
+    assert isinstance(figure, go.Figure) and caption == "caption [4.0]"
     path.unlink()
     with pytest.raises(ZeroDivisionError):
         load_or_build(svc, state, "coherence", lambda: 1 / 0)
